@@ -1,0 +1,135 @@
+"""Antagonistic pair of cable spools that together realise a joint spring torque of either sign.
+
+Schmit & Okada 2012, Section 6: one spool mechanism only pulls, so the joint profile w(q) is shifted
+up by a constant c to be strictly positive and realised by spool 1, while spool 2 realises the
+constant -c (the "constant spring"), mounted so that it winds when the joint turns negative:
+
+  (S11) spool 1: phi_1 = n q,  tau_1 = (w + c) / n
+  (S12) spool 2: phi_2 = -n q, tau_2 = c / n, so that d(E_1 + E_2)/dq = n tau_1 - n tau_2 = w
+  (S13) c = max(0, -min w) + SPOOL_PAIR_SHIFT_MARGIN * max |w|
+
+w is the restoring torque w = dE/dq [Nm] (positive stiffness = increasing w, as in Fig. 5's caption);
+see docs/paper-notes/spool.md for how it relates to the sign of w in (1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from pnsa_cli.spool.forward import ForwardResult, forward_design
+from pnsa_cli.spool.synthesis import LinearSpring, SpoolDesign, synthesize_spool
+from pnsa_cli.tolerances import SPOOL_DEFAULT_N_PHI, SPOOL_PAIR_SHIFT_MARGIN
+
+
+@dataclass(frozen=True)
+class PairDesign:
+    """Both spools of one joint: q [rad] and w [Nm] as given, shift c [Nm], reduction ratio n [-]."""
+
+    joint: str
+    q: np.ndarray
+    w: np.ndarray
+    c: float
+    n: float
+    spool1: SpoolDesign
+    spool2: SpoolDesign
+
+
+@dataclass(frozen=True)
+class PairCheck:
+    """Forward check of a pair against the target w(q) at the given joint angles.
+
+    q [rad], w_target [Nm], w_realised [Nm] (n tau_1 - n tau_2 from the cable geometry), w_energy [Nm]
+    (the same from d(E_1 + E_2)/dq by central differences), max_rel_error and rms_rel_error of
+    w_realised - w_target relative to max |w_target|, energy_max_rel_error of w_energy - w_realised
+    on the same scale, and each spool's forward result (phi_1 = n q, phi_2 = -n q).
+    """
+
+    joint: str
+    q: np.ndarray
+    w_target: np.ndarray
+    w_realised: np.ndarray
+    w_energy: np.ndarray
+    max_rel_error: float
+    rms_rel_error: float
+    energy_max_rel_error: float
+    spool1: ForwardResult
+    spool2: ForwardResult
+
+
+def shift_constant(w: np.ndarray, margin: float = SPOOL_PAIR_SHIFT_MARGIN) -> float:
+    """(S13) the constant c [Nm] that makes w + c >= margin * max|w| > 0."""
+    w = np.asarray(w, dtype=float)
+    peak = float(np.max(np.abs(w)))
+    if not peak > 0.0:
+        raise ValueError("the torque profile is identically zero; no spool is needed")
+    return max(0.0, -float(np.min(w))) + margin * peak
+
+
+def synthesize_pair(
+    q: np.ndarray,
+    w: np.ndarray,
+    spring1: LinearSpring,
+    spring2: LinearSpring | None = None,
+    *,
+    n: float,
+    joint: str,
+    c: float | None = None,
+    n_points: int = SPOOL_DEFAULT_N_PHI,
+    r_min: float | None = None,
+    r_max: float | None = None,
+) -> PairDesign:
+    """Synthesise the antagonistic pair (S11)-(S13) for one joint.
+
+    Parameters
+    ----------
+    q : strictly increasing joint angles [rad] spanning the joint range.
+    w : target restoring torque w = dE/dq [Nm] at q, any sign.
+    spring1, spring2 : linear spring (k_s [N/m], F_0 [N], anchor distance d [m]) of each spool;
+        spring2 defaults to spring1. Each carries its preload at its own spool's first angle
+        (q_min for spool 1, q_max for spool 2).
+    n : reduction ratio phi = n q [-], > 0.
+    joint : joint name for error messages.
+    c : shift [Nm]; default (S13). Must make w + c > 0.
+    n_points, r_min, r_max : as in ``synthesize_spool``.
+    """
+    q = np.asarray(q, dtype=float)
+    w = np.asarray(w, dtype=float)
+    if not (np.isfinite(n) and n > 0.0):
+        raise ValueError(f"reduction ratio n must be > 0, got {n}")
+    c = shift_constant(w) if c is None else float(c)
+    spring2 = spring1 if spring2 is None else spring2
+    # (S11)
+    s1 = synthesize_spool(n * q, (w + c) / n, spring1, joint=joint, gear=n, n_points=n_points,
+                          r_min=r_min, r_max=r_max)
+    # (S12) spool 2's own angle runs the other way, so its grid is q reversed
+    s2 = synthesize_spool(-n * q[::-1], np.full(q.size, c / n), spring2, joint=joint, gear=-n,
+                          n_points=n_points, r_min=r_min, r_max=r_max)
+    return PairDesign(joint=joint, q=q, w=w, c=c, n=float(n), spool1=s1, spool2=s2)
+
+
+def check_pair(pair: PairDesign, *, progress: Callable[[int, int], None] | None = None) -> PairCheck:
+    """Forward-check both spools of a pair at the pair's own joint samples q, against its w."""
+    q, w, n = pair.q, pair.w, pair.n
+
+    def step(k: int) -> Callable[[int, int], None] | None:
+        if progress is None:
+            return None
+        return lambda done, total: progress(k * total + done, 2 * total)
+
+    f1 = forward_design(pair.spool1, n * q, progress=step(0))
+    f2 = forward_design(pair.spool2, -n * q, progress=step(1))
+    # (S12) dE_1/dq = n tau_1, dE_2/dq = -n tau_2
+    w_real = n * f1.torque - n * f2.torque
+    w_energy = n * f1.torque_energy - n * f2.torque_energy
+    peak = float(np.max(np.abs(w)))
+    err = w_real - w
+    return PairCheck(
+        joint=pair.joint, q=q, w_target=w, w_realised=w_real, w_energy=w_energy,
+        max_rel_error=float(np.max(np.abs(err)) / peak),
+        rms_rel_error=float(np.sqrt(np.mean(err * err)) / peak),
+        energy_max_rel_error=float(np.max(np.abs(w_energy - w_real)) / peak),
+        spool1=f1, spool2=f2,
+    )
