@@ -14,6 +14,10 @@ ANALYTIC_ROOT_XTOL = 1e-12
 # Points this far outside [x_min, x_max] (relative to the range) are clamped onto it instead of
 # rejected: a range computed as min/max of the samples may miss them by a rounding error.
 HERMITE_RANGE_REL_TOL = 1e-12
+# A spring's stacked least-squares matrix [sqrt(mu) L; A] counts as rank deficient (K + G singular)
+# when a pivoted-QR diagonal falls below this times ||A|| + sqrt(mu) ||L||; rounding alone gives
+# ~1e-15 of that, true directions stay >~1e-6 of it up to lambda ~ 1e14.
+SPRING_RANK_RTOL = 1e-10
 
 # --- robot and trajectory (robot/, trajectory/) ------------------------------------------------
 # Geometry checks of the yaw-pitch-pitch arm read from a URDF [m]: URDF numbers are printed with
@@ -25,9 +29,12 @@ ROBOT_IK_FK_TOL = 1e-9
 # inside an interval (q is a cubic), 4 points integrate degree-7 polynomials exactly; C changes by
 # < 1e-6 relative between 4 and 8 points on the paper example (tests/trajectory).
 TRAJ_GAUSS_POINTS = 4
-# Gauss-Legendre points per interval for mean |u| (Table 2): |u| has kinks where u changes sign, so it
-# converges only algebraically; 16 points give 4 significant digits on the paper example.
-TRAJ_ABS_GAUSS_POINTS = 16
+# Mean |u| (Table 2) has kinks where u changes sign, so Gauss quadrature converges only as h^2: it is
+# evaluated on a report grid of at least TRAJ_REPORT_MIN_INTERVALS subintervals (each trajectory
+# interval split evenly) with TRAJ_REPORT_GAUSS_POINTS points each. On the paper example the fitted
+# masses change by < 2e-5 relative between 400 and 800 subintervals (tests/trajectory).
+TRAJ_REPORT_MIN_INTERVALS = 400
+TRAJ_REPORT_GAUSS_POINTS = 8
 # Default number of trajectory time intervals N_t on [0, T] (Section 3, (30)); T = 20 s and the Table 1
 # window edges are integers, so N_t must be a multiple of 20 for exact window constraints.
 TRAJ_DEFAULT_NT = 40
@@ -44,3 +51,109 @@ TRAJ_SQP_MAXITER = 300
 TRAJ_NODE_ALIGN_TOL = 1e-9
 # Minimum stiffness of the Fig. 7 constrained spring at p1-p4 [N m/rad].
 TRAJ_FIG7_MIN_STIFFNESS = 0.05
+
+# --- spool (spool/) -----------------------------------------------------------------------------
+# Default number of spool angles the outline is synthesised at (uniform in phi). 721 points over a
+# 2 rad range keep the polygon's torque error ~1e-4 of peak on the tests' sign-changing profile.
+SPOOL_DEFAULT_N_PHI = 721
+# Shift margin of the antagonistic pair (S13): c = max(0, -min w) + margin * max|w|, so spool 1's
+# torque stays >= margin * peak and its moment arm never collapses to zero.
+SPOOL_PAIR_SHIFT_MARGIN = 0.1
+# The closing hub of the outline is a circle of this fraction of the smallest moment arm: strictly
+# inside every cable line, so it never touches the cable, and it puts the axis O inside the part.
+SPOOL_HUB_RADIUS_FRACTION = 0.5
+# Points on the closing hub circle (only its part on the convex hull is kept).
+SPOOL_HUB_N_POINTS = 181
+# The outline's normal may sweep at most 2*pi minus this [rad]; beyond, the cable wraps over itself.
+SPOOL_MAX_SWEEP_MARGIN = 0.05
+# The outline must stay inside a circle of (1 - this) * d, so the anchor A stays clear of the spool.
+SPOOL_ANCHOR_CLEARANCE = 0.05
+# A cable line is a supporting line if no outline point lies beyond it by more than this times the
+# largest radius; exact envelope points of a convex arc lie inside to rounding (~1e-16).
+SPOOL_SUPPORT_REL_TOL = 1e-9
+# Convexity: radius of curvature must exceed this times the largest radius (a flat spot is not a wrap).
+SPOOL_CURVATURE_REL_TOL = 1e-9
+# Polygon convexity check of the forward model: edge cross products below -tol * R^2 are concave.
+SPOOL_POLY_CONVEX_REL_TOL = 1e-9
+# Central-difference step [rad] of the energy cross-check torque = dE/dphi. The polygon's L(phi) is
+# C^1 with curvature jumps at vertex switches, so the error is O(h * jump); 1e-6 rad gives < 1e-6 rel.
+SPOOL_ENERGY_FD_STEP = 1e-6
+# Vertices processed per block in the forward tangent search (memory bound, not accuracy).
+SPOOL_FORWARD_BLOCK = 256
+# Stiffness-for-radius search: log-spaced scan of k_s over [1e-3, 1e4] * F_0^2 / (2 W_end) with this
+# many points, then Brent on log k_s to this relative tolerance and iteration cap.
+SPOOL_STIFFNESS_SCAN_N = 57
+SPOOL_STIFFNESS_SCAN_LO = 1e-3
+SPOOL_STIFFNESS_SCAN_HI = 1e4
+SPOOL_STIFFNESS_RTOL = 1e-10
+SPOOL_STIFFNESS_MAXITER = 200
+
+# --- dynamics (dynamics/) ----------------------------------------------------------------------
+# solve_ivp tolerances of every actuator/knee simulation. The states are O(1) rad (and O(10) rad/s),
+# so rtol 1e-8 with atol 1e-10 keeps step-response errors ~1e-8 of the closed forms after (9), (14).
+DYN_IVP_RTOL = 1e-8
+DYN_IVP_ATOL = 1e-10
+# Tighter pair for the energy-conservation check (beta = 0, fixed slider, DOP853).
+DYN_ENERGY_RTOL = 1e-11
+DYN_ENERGY_ATOL = 1e-12
+# Default number of stored output samples of a step response or knee task.
+DYN_N_SAMPLES = 801
+# Spectral-abscissa bisection for the SEA free bound (15): relative tolerance on k_d and iteration cap.
+DYN_SEA_KD_RTOL = 1e-12
+DYN_SEA_MAXITER = 200
+# The bracket [k_lo, k_hi] for k_d is grown by factors of 2 at most this many times.
+DYN_SEA_BRACKET_MAX_DOUBLINGS = 80
+# Lowest bracket end as a fraction of the scale k0 + alpha*beta + alpha^2 (must be strictly stable).
+DYN_SEA_KD_LO_FRACTION = 1e-6
+# Positive-realness scan of the SEA port impedance: omega log-grid from lo to hi times the scale
+# max(alpha, beta, sqrt(k0)), n points, then a bounded Brent refinement in log(omega); the omega -> 0
+# limit is evaluated exactly from A^-1 and A^-2 (it is where (16) is decided).
+DYN_PR_OMEGA_LO = 1e-4
+DYN_PR_OMEGA_HI = 1e4
+DYN_PR_OMEGA_N = 801
+DYN_PR_XATOL = 1e-10
+# Default grids of the SEA bound comparison table (alpha [1/s], beta [1/s], k0 [1/s^2], per unit inertia).
+DYN_SEA_GRID_ALPHA = (1.0, 5.0, 20.0, 80.0)
+DYN_SEA_GRID_BETA = (0.1, 1.0, 5.0, 20.0)
+DYN_SEA_GRID_K0 = (1.0, 10.0, 100.0, 1000.0)
+# Equilibrium search on a torque map: sign changes on this many q points, then Brent to this xtol [rad].
+DYN_EQ_SCAN_N = 401
+DYN_EQ_XTOL = 1e-12
+# Stiffness estimate M/q of the stance task is flagged invalid where |q| is below this [rad].
+DYN_STIFFNESS_MIN_ANGLE = 1e-6
+# The swing task says the knee "left the origin" when q exceeds this flexion [rad] (about 2.9 deg);
+# the same threshold crossed downwards marks the return, so the hysteresis is threshold-consistent.
+DYN_SWING_LEAVE_ANGLE = 0.05
+
+# --- mechanisms (exact large-deflection models: leaf_spring, cam, composite, equilibria, calibration) ---
+# Fixed-step RK4 steps along the active leaf for the elastica shooting; the discretisation error of
+# the tip state is ~1e-10 relative at 96 steps for |theta| < 1.5 rad (checked against DOP853 in tests).
+MECH_LEAF_RK4_STEPS = 96
+# Newton on the 4 dimensionless shooting residuals (moment, x, y at B; axial balance (21)):
+# converged when the max-norm residual is below this (residuals are lengths / L0 and forces L0^2/EI).
+MECH_LEAF_NEWTON_TOL = 1e-11
+MECH_LEAF_NEWTON_MAXITER = 30
+# Forward-difference step of the Newton Jacobian in the dimensionless unknowns.
+MECH_LEAF_JAC_STEP = 1e-7
+# Largest Newton update of any dimensionless unknown per iteration (damps wild first steps).
+MECH_LEAF_MAX_STEP = 0.5
+# Continuation along q: a grid step larger than this [rad] is subdivided into equal substeps.
+MECH_CONT_MAX_DQ = 0.05
+# Slider positions beyond this leave too little active leaf for the solver (L -> 0 as q_m -> 1).
+MECH_QM_MAX = 0.95
+# Default family grid (q_m x q) and deflection half-range [rad].
+MECH_FAMILY_N_QM = 11
+MECH_FAMILY_N_Q = 121
+MECH_FAMILY_Q_MAX = 1.0
+# Odd-polynomial fit of slope and cubic terms: half-range [rad] and number of samples.
+MECH_FIT_Q_HALF = 0.08
+MECH_FIT_N = 17
+# Equilibrium search: Brent xtol on q [rad] and on q_m (root of k_a(0, q_m)).
+MECH_EQ_XTOL = 1e-10
+MECH_QM0_XTOL = 1e-10
+# Calibration: least-squares tolerances and the coarse grids used inside the exact-model loop.
+MECH_CAL_FTOL = 1e-10
+MECH_CAL_XTOL = 1e-10
+MECH_CAL_MAX_NFEV = 200
+MECH_CAL_N_Q = 41
+MECH_CAL_N_QM = 6

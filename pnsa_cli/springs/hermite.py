@@ -1,4 +1,4 @@
-"""Piecewise cubic Hermite interpolation on a uniform grid: spring torque profiles w_i(q_i) and joint trajectories q_i(t).
+"""Piecewise cubic Hermite interpolation on a uniform grid: spring torques w_i(q_i) and joint trajectories q_i(t).
 
 Schmit & Okada 2012, Section 3, equations (15)-(26) (spring torque profile over the joint range) and
 (30)-(33) (joint trajectory over time) use the same scheme, so one basis serves both:
