@@ -1,0 +1,41 @@
+# pnsa: every target that needs Python depends on `install`, so each is one command on a fresh machine.
+VENV    ?= .venv
+PYTHON  ?= python3
+PY      := $(VENV)/bin/python
+PNSA    := $(VENV)/bin/pnsa
+STAMP   := $(VENV)/.installed
+OUT     ?= runs
+
+.PHONY: install test test-fast reproduce-paper bench lint schema clean
+
+install: $(STAMP)
+
+# Re-installs only when the project metadata or the pinned versions change.
+$(STAMP): pyproject.toml constraints.txt
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -c constraints.txt -e ".[test]"
+	@touch $(STAMP)
+
+test: install
+	$(PY) -m pytest -n 2 -q
+
+test-fast: install
+	$(PY) -m pytest -n 2 -q -m "not slow"
+
+reproduce-paper: install
+	$(PNSA) reproduce specs/paper --out $(OUT)
+
+bench: install
+	@mkdir -p bench/results
+	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+lint: install
+	$(VENV)/bin/ruff check pnsa_cli tests bench
+	$(VENV)/bin/lint-imports
+
+schema: install
+	$(PNSA) schema > specs/schema.json
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -1,0 +1,431 @@
+"""Everything pnsa reads from or writes to disk goes through this module.
+
+Specs (safe YAML), Parquet tables with per-column units in the schema metadata, JSON manifests,
+figures, reports and CAD files, and the content-addressed stage cache. Every write is atomic: a file
+is written beside its target and renamed into place, a folder is built under a temporary name and
+renamed when complete, so an interrupted process never leaves something that looks finished.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import shutil
+import tempfile
+import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+import yaml
+
+from pnsa_cli.errors import SpecError, StoreError
+
+MAX_SPEC_BYTES = 1_000_000
+MAX_SPEC_NODES = 100_000
+
+
+# ----------------------------------------------------------------------------------------------
+# Tables, metrics and stage outputs (the in-memory shape the store writes)
+
+
+@dataclass
+class Table:
+    """A named result table: a DataFrame, the unit of each column, and one line saying what a row is."""
+
+    frame: pd.DataFrame
+    units: dict[str, str]
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        missing = [c for c in self.frame.columns if c not in self.units]
+        if missing:
+            raise StoreError(f"table columns without a unit: {', '.join(map(str, missing))}")
+
+
+@dataclass(frozen=True)
+class Metric:
+    """One scalar result of a stage."""
+
+    name: str
+    value: float
+    unit: str = ""
+    description: str = ""
+
+
+@dataclass
+class StageOutput:
+    """What a stage returns: tables, scalar metrics, report notes and the paper rows it reproduces."""
+
+    tables: dict[str, Table] = field(default_factory=dict)
+    metrics: list[Metric] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+    def metric(self, name: str) -> float:
+        for m in self.metrics:
+            if m.name == name:
+                return m.value
+        raise KeyError(name)
+
+
+# ----------------------------------------------------------------------------------------------
+# Specs
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """Safe YAML loader that rejects duplicate keys and counts nodes (anchors can expand a small file)."""
+
+    nodes_seen = 0
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:  # type: ignore[override]
+        keys: set[Any] = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in keys:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key '{key}'", key_node.start_mark
+                )
+            keys.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+    def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:  # type: ignore[override]
+        type(self).nodes_seen += 1
+        if type(self).nodes_seen > MAX_SPEC_NODES:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"spec expands to more than {MAX_SPEC_NODES} YAML nodes (anchor/alias bomb?)", node.start_mark
+            )
+        return super().construct_object(node, deep=deep)
+
+
+def parse_spec_text(text: str, source: str = "spec") -> Any:
+    """Parse YAML text safely: no Python tags, no duplicate keys, bounded size and expansion."""
+    _UniqueKeyLoader.nodes_seen = 0
+    try:
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - SafeLoader subclass
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        problem = exc.problem or exc.context or "invalid YAML"
+        raise SpecError([("", f"{source}: {problem}{where}")]) from None
+    except yaml.YAMLError as exc:
+        raise SpecError([("", f"{source}: invalid YAML: {exc}")]) from None
+    except RecursionError:
+        raise SpecError([("", f"{source}: YAML nesting too deep")]) from None
+
+
+def read_spec_file(path: str | Path) -> dict[str, Any]:
+    """Read a spec file into a plain dict, or raise SpecError with a one-line reason."""
+    p = Path(path)
+    if not p.exists():
+        raise SpecError([("", f"{p}: no such spec file")])
+    if not p.is_file():
+        raise SpecError([("", f"{p}: not a file")])
+    size = p.stat().st_size
+    if size > MAX_SPEC_BYTES:
+        raise SpecError([("", f"{p}: spec file is {size} bytes, more than the {MAX_SPEC_BYTES} allowed")])
+    raw = p.read_bytes()
+    if b"\x00" in raw:
+        raise SpecError([("", f"{p}: binary file, not a YAML spec")])
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise SpecError([("", f"{p}: not UTF-8 text")]) from None
+    data = parse_spec_text(text, source=str(p))
+    if data is None:
+        raise SpecError([("", f"{p}: empty spec")])
+    if not isinstance(data, dict):
+        raise SpecError([("", f"{p}: a spec must be a mapping of sections, got {type(data).__name__}")])
+    return data
+
+
+def dump_yaml(data: Any) -> str:
+    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+
+
+# ----------------------------------------------------------------------------------------------
+# Atomic writes
+
+
+def _atomic_write_bytes(path: Path, payload: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(payload)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with _suppress():
+            os.unlink(tmp)
+        raise
+
+
+@contextmanager
+def _suppress() -> Iterator[None]:
+    try:
+        yield
+    except OSError:
+        pass
+
+
+def write_text(path: str | Path, text: str) -> None:
+    _atomic_write_bytes(Path(path), text.encode("utf-8"))
+
+
+def write_bytes(path: str | Path, payload: bytes) -> None:
+    _atomic_write_bytes(Path(path), payload)
+
+
+def write_json(path: str | Path, data: Any) -> None:
+    write_text(path, json.dumps(data, indent=2, sort_keys=False, default=_json_default) + "\n")
+
+
+def _json_default(value: Any) -> Any:
+    if hasattr(value, "item"):
+        return value.item()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def read_json(path: str | Path) -> Any:
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise StoreError(f"cannot read {path}: {exc}") from None
+
+
+def read_bytes(path: str | Path) -> bytes:
+    try:
+        return Path(path).read_bytes()
+    except OSError as exc:
+        raise StoreError(f"cannot read {path}: {exc}") from None
+
+
+def read_text(path: str | Path) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise StoreError(f"cannot read {path}: {exc}") from None
+
+
+# ----------------------------------------------------------------------------------------------
+# Parquet tables
+
+
+def table_hash(table: Table) -> str:
+    """Content hash of a table's data (column names, dtypes and values; not its metadata)."""
+    h = hashlib.sha256()
+    frame = table.frame.reset_index(drop=True)
+    h.update(json.dumps([[str(c), str(frame[c].dtype)] for c in frame.columns]).encode())
+    if len(frame):
+        h.update(pd.util.hash_pandas_object(frame, index=False).to_numpy().tobytes())
+    return h.hexdigest()[:16]
+
+
+def _arrow_table(table: Table, meta: dict[str, str]) -> pa.Table:
+    arrow = pa.Table.from_pandas(table.frame.reset_index(drop=True), preserve_index=False)
+    fields = [f.with_metadata({b"unit": table.units[f.name].encode()}) for f in arrow.schema]
+    metadata = dict(arrow.schema.metadata or {})
+    metadata[b"pnsa.units"] = json.dumps(table.units).encode()
+    metadata[b"pnsa.description"] = table.description.encode()
+    for key, value in meta.items():
+        metadata[f"pnsa.{key}".encode()] = value.encode()
+    return arrow.cast(pa.schema(fields, metadata=metadata))
+
+
+def write_table(path: str | Path, table: Table, **meta: str) -> None:
+    """Write a table as Parquet; each column's unit and the given metadata (run_id, stage) in the schema."""
+    sink = io.BytesIO()
+    pq.write_table(_arrow_table(table, meta), sink)
+    write_bytes(path, sink.getvalue())
+
+
+def read_table(path: str | Path) -> Table:
+    try:
+        arrow = pq.read_table(path)
+    except (OSError, pa.ArrowException) as exc:
+        raise StoreError(f"cannot read table {path}: {exc}") from None
+    meta = arrow.schema.metadata or {}
+    units = json.loads(meta.get(b"pnsa.units", b"{}"))
+    frame = arrow.to_pandas()
+    for col in frame.columns:
+        units.setdefault(col, arrow.schema.field(col).metadata.get(b"unit", b"").decode() if arrow.schema.field(col).metadata else "")
+    return Table(frame, units, meta.get(b"pnsa.description", b"").decode())
+
+
+def table_metadata(path: str | Path) -> dict[str, str]:
+    meta = pq.read_schema(path).metadata or {}
+    return {k.decode(): v.decode() for k, v in meta.items() if k.startswith(b"pnsa.")}
+
+
+def write_metrics(path: str | Path, rows: list[tuple[str, Metric]], run_id: str) -> None:
+    frame = pd.DataFrame(
+        {
+            "stage": [s for s, _ in rows],
+            "metric": [m.name for _, m in rows],
+            "value": pd.Series([float(m.value) for _, m in rows], dtype="float64"),
+            "unit": [m.unit for _, m in rows],
+            "description": [m.description for _, m in rows],
+        }
+    )
+    units = {"stage": "", "metric": "", "value": "see unit column", "unit": "", "description": ""}
+    write_table(path, Table(frame, units, "one row per scalar result"), run_id=run_id)
+
+
+def read_metrics(path: str | Path) -> pd.DataFrame:
+    return read_table(path).frame
+
+
+# ----------------------------------------------------------------------------------------------
+# Figures and CAD
+
+
+def save_figure(figure: Any, directory: str | Path, name: str) -> list[str]:
+    """Write a matplotlib Figure as PNG and SVG; return the file names written."""
+    directory = Path(directory)
+    names = []
+    for ext, kwargs in (("png", {"dpi": 130}), ("svg", {})):
+        buf = io.BytesIO()
+        figure.savefig(buf, format=ext, bbox_inches="tight", **kwargs)
+        write_bytes(directory / f"{name}.{ext}", buf.getvalue())
+        names.append(f"{name}.{ext}")
+    return names
+
+
+def save_dxf(document: Any, path: str | Path) -> None:
+    """Write an in-memory ezdxf document atomically."""
+    buf = io.StringIO()
+    document.write(buf)
+    write_text(path, buf.getvalue())
+
+
+# ----------------------------------------------------------------------------------------------
+# Stage folders (cache entries and run stage folders share one layout)
+
+
+def save_stage_folder(
+    directory: Path, output: StageOutput, figures: dict[str, Any], files: dict[str, bytes] | None = None, **meta: str
+) -> dict[str, str]:
+    """Write a stage's tables, metrics, notes and figures into a folder; return the tables' content hashes."""
+    directory.mkdir(parents=True, exist_ok=True)
+    hashes = {}
+    for name, table in output.tables.items():
+        write_table(directory / f"{name}.parquet", table, stage=meta.get("stage", ""), **{k: v for k, v in meta.items() if k != "stage"})
+        hashes[name] = table_hash(table)
+    write_json(
+        directory / "stage.json",
+        {
+            "metrics": [m.__dict__ for m in output.metrics],
+            "notes": output.notes,
+            "tables": sorted(output.tables),
+            "table_hashes": hashes,
+            "figures": sorted(figures),
+            "files": sorted(files or {}),
+        },
+    )
+    fig_dir = directory / "figures"
+    for name, fig in figures.items():
+        save_figure(fig, fig_dir, name)
+    for name, payload in (files or {}).items():
+        write_bytes(directory / name, payload)
+    return hashes
+
+
+def load_stage_folder(directory: Path) -> tuple[StageOutput, dict[str, Any]]:
+    info = read_json(directory / "stage.json")
+    tables = {name: read_table(directory / f"{name}.parquet") for name in info["tables"]}
+    metrics = [Metric(**m) for m in info["metrics"]]
+    return StageOutput(tables=tables, metrics=metrics, notes=list(info["notes"])), info
+
+
+# ----------------------------------------------------------------------------------------------
+# The content-addressed cache
+
+
+class Cache:
+    """Stage results by key under ``root/<stage>/<key>/``; an entry exists only once complete."""
+
+    def __init__(self, root: str | Path):
+        self.root = Path(root)
+
+    def path(self, stage: str, key: str) -> Path:
+        return self.root / stage / key
+
+    def has(self, stage: str, key: str) -> bool:
+        return (self.path(stage, key) / "stage.json").is_file()
+
+    def save(
+        self, stage: str, key: str, output: StageOutput, figures: dict[str, Any], files: dict[str, bytes] | None = None
+    ) -> None:
+        final = self.path(stage, key)
+        final.parent.mkdir(parents=True, exist_ok=True)
+        tmp = final.parent / f".tmp-{key}-{uuid.uuid4().hex[:8]}"
+        try:
+            save_stage_folder(tmp, output, figures, files, stage=stage)
+            try:
+                os.rename(tmp, final)
+            except OSError:
+                # Another process stored the same key first; both are equal by construction.
+                if not self.has(stage, key):
+                    raise
+                shutil.rmtree(tmp, ignore_errors=True)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+
+    def load(self, stage: str, key: str) -> tuple[StageOutput, dict[str, Any]]:
+        return load_stage_folder(self.path(stage, key))
+
+    def copy_into(self, stage: str, key: str, target: Path, run_id: str) -> None:
+        """Materialise a cache entry as a run's stage folder, stamping the run id into each table."""
+        source = self.path(stage, key)
+        shutil.copytree(source, target, dirs_exist_ok=True)
+        for table_file in target.glob("*.parquet"):
+            table = read_table(table_file)
+            write_table(table_file, table, stage=stage, run_id=run_id)
+
+
+# ----------------------------------------------------------------------------------------------
+# Run folders
+
+
+def new_temp_run_dir(out: Path, run_id: str) -> Path:
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        path = out / f".tmp-{run_id}-{uuid.uuid4().hex[:6]}"
+        path.mkdir()
+        return path
+    except OSError as exc:
+        raise StoreError(f"cannot create a run folder in {out}: {exc.strerror or exc}") from None
+
+
+def publish_run_dir(tmp: Path, out: Path, run_id: str) -> tuple[Path, str]:
+    """Rename a finished temporary run folder into place under a free id (suffix _2, _3, ... if taken)."""
+    candidate, n = run_id, 1
+    while True:
+        target = out / candidate
+        try:
+            os.rename(tmp, target)
+            return target, candidate
+        except OSError as exc:
+            if not target.exists():
+                raise StoreError(f"cannot move the run into {target}: {exc.strerror or exc}") from None
+            n += 1
+            candidate = f"{run_id}_{n}"
+
+
+def list_run_dirs(out: Path) -> list[Path]:
+    if not out.is_dir():
+        return []
+    return sorted(p for p in out.iterdir() if p.is_dir() and (p / "manifest.json").is_file() and not p.name.startswith("."))
+
+
+def remove_tree(path: Path) -> None:
+    shutil.rmtree(path, ignore_errors=True)
