@@ -18,6 +18,17 @@ HERMITE_RANGE_REL_TOL = 1e-12
 # when a pivoted-QR diagonal falls below this times ||A|| + sqrt(mu) ||L||; rounding alone gives
 # ~1e-15 of that, true directions stay >~1e-6 of it up to lambda ~ 1e14.
 SPRING_RANK_RTOL = 1e-10
+# OSQP only guesses the active set of the stiffness QP (the exact solve follows), so a modest
+# accuracy suffices; the problem is whitened (P = I), so ADMM converges in tens of iterations.
+QP_OSQP_EPS = 1e-7
+QP_OSQP_MAX_ITER = 20000
+# Relative tolerance of the KKT check (76)-(79) after the exact equality-constrained solve: primal
+# violation / (|A_r| |v| + |b_r|), negative multiplier / (|v| / |A_r|), stationarity residual.
+QP_KKT_RTOL = 1e-9
+# Active-set corrections (drop a negative multiplier / add a violated row) allowed after OSQP's guess.
+QP_ACTIVE_SET_MAX_CHANGES = 50
+# Rows whose |infeasibility certificate| exceeds this fraction of its maximum are named as conflicting.
+QP_INFEASIBILITY_CERT_RTOL = 1e-4
 
 # --- robot and trajectory (robot/, trajectory/) ------------------------------------------------
 # Geometry checks of the yaw-pitch-pitch arm read from a URDF [m]: URDF numbers are printed with
@@ -107,10 +118,11 @@ DYN_SEA_BRACKET_MAX_DOUBLINGS = 80
 DYN_SEA_KD_LO_FRACTION = 1e-6
 # Positive-realness scan of the SEA port impedance: omega log-grid from lo to hi times the scale
 # max(alpha, beta, sqrt(k0)), n points, then a bounded Brent refinement in log(omega); the omega -> 0
-# limit is evaluated exactly from A^-1 and A^-2 (it is where (16) is decided).
-DYN_PR_OMEGA_LO = 1e-4
+# limit is evaluated exactly from A^-1 and A^-2 (it is where (16) is decided). The grid starts at
+# 1e-2: below, Re Z is computed from |Z| ~ k_d/omega with cancellation error ~ eps*cond*k_d/omega.
+DYN_PR_OMEGA_LO = 1e-2
 DYN_PR_OMEGA_HI = 1e4
-DYN_PR_OMEGA_N = 801
+DYN_PR_OMEGA_N = 401
 DYN_PR_XATOL = 1e-10
 # Default grids of the SEA bound comparison table (alpha [1/s], beta [1/s], k0 [1/s^2], per unit inertia).
 DYN_SEA_GRID_ALPHA = (1.0, 5.0, 20.0, 80.0)

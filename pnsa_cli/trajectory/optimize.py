@@ -1,0 +1,176 @@
+"""Outer trajectory optimisation of Schmit & Okada 2012, Section 4.4: minimise C*(X) over X by SQP.
+
+The equality constraints (2), (7)-(10) are eliminated (X = X_fixed + E z, hermite_traj.parameterize);
+the joint ranges (3) are linear inequalities on q at every quadrature sample and node; scipy's SLSQP
+(the paper used Matlab's SQP) minimises C*(X(z)) with the exact envelope-theorem gradient
+E^T dC*/dX (cost.TrajectoryCost) or, for comparison, scipy's finite differences.
+C*(X) is not convex, so ``multistart`` restarts every design from the initial trajectory and from the
+other designs' optima and keeps the best, reporting the spread of the final costs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from scipy.optimize import minimize
+
+from pnsa_cli.errors import NumericsError
+from pnsa_cli.tolerances import TRAJ_SQP_FTOL, TRAJ_SQP_MAXITER
+from pnsa_cli.trajectory.cost import CostResult, TrajectoryCost
+from pnsa_cli.trajectory.hermite_traj import Parameterization, range_constraint_matrix
+
+
+@dataclass(frozen=True)
+class OptimizationResult:
+    """X : optimal node vector (35); result : CostResult at X; converged : SLSQP reported success;
+    message : SLSQP's message; n_iter, n_fev, n_jev : iterations and cost/gradient evaluations;
+    history : (n_iter,) C after each iteration [N² m² s]; C_start : C at the start point."""
+
+    X: np.ndarray
+    result: CostResult
+    converged: bool
+    message: str
+    n_iter: int
+    n_fev: int
+    n_jev: int
+    history: np.ndarray
+    C_start: float
+
+
+def range_constraints(par: Parameterization, q_lower: np.ndarray, q_upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(A, b) with A z + b >= 0  <=>  q_lower <= q_i <= q_upper at every sample and node."""
+    n = par.n_joints
+    L = range_constraint_matrix(n, par.grid)
+    R = L.shape[0] // n
+    lo = np.repeat(np.asarray(q_lower, float), R)
+    hi = np.repeat(np.asarray(q_upper, float), R)
+    LE = L @ par.E
+    LX = L @ par.X_fixed
+    keep_lo, keep_hi = np.isfinite(lo), np.isfinite(hi)
+    # rows whose q does not depend on z (fixed window nodes) are dropped: they are constants
+    active = np.any(LE != 0.0, axis=1)
+    A = np.vstack([LE[active & keep_lo], -LE[active & keep_hi]])
+    b = np.concatenate([LX[active & keep_lo] - lo[active & keep_lo], hi[active & keep_hi] - LX[active & keep_hi]])
+    fixed_viol = (~active) & ((LX < lo - 1e-12) | (LX > hi + 1e-12))
+    if np.any(fixed_viol):
+        raise NumericsError("a stop-window joint angle lies outside the joint/spring range given to the optimiser")
+    return A, b
+
+
+def optimize_trajectory(
+    cost: TrajectoryCost,
+    par: Parameterization,
+    X0: np.ndarray,
+    q_lower: np.ndarray,
+    q_upper: np.ndarray,
+    gradient: str = "exact",
+    maxiter: int = TRAJ_SQP_MAXITER,
+    ftol: float = TRAJ_SQP_FTOL,
+    progress: Callable[[int, int], None] | None = None,
+) -> OptimizationResult:
+    """Minimise C*(X) from X0 (which must satisfy the equality constraints) with SLSQP.
+
+    gradient: "exact" (envelope theorem + RNEA derivatives) or "fd" (scipy 2-point differences of C*).
+    Ranges q_lower, q_upper (n,) [rad] must contain every stop-window angle.
+    """
+    if gradient not in ("exact", "fd"):
+        raise ValueError(f"gradient must be 'exact' or 'fd', got {gradient!r}")
+    z0 = par.z_of(X0)
+    A, b = range_constraints(par, q_lower, q_upper)
+    E = par.E
+
+    def f(z):
+        return cost.evaluate(par.X_of(z), gradient=(gradient == "exact")).C
+
+    def jac(z):
+        return E.T @ cost.evaluate(par.X_of(z), gradient=True).grad
+
+    history: list[float] = []
+    it = [0]
+
+    def cb(z):
+        it[0] += 1
+        history.append(cost.evaluate(par.X_of(z), gradient=(gradient == "exact")).C)
+        if progress is not None:
+            progress(it[0], maxiter)
+
+    C_start = f(z0)
+    cons = [{"type": "ineq", "fun": lambda z: A @ z + b, "jac": lambda z: A}] if A.size else []
+    res = minimize(
+        f, z0, jac=jac if gradient == "exact" else None, method="SLSQP", constraints=cons, callback=cb,
+        options={"maxiter": int(maxiter), "ftol": float(ftol)},
+    )
+    X = par.X_of(res.x)
+    final = cost.evaluate(X, gradient=True)
+    viol = float(np.max(-(A @ res.x + b), initial=0.0))
+    converged = bool(res.success) and viol <= 1e-8
+    msg = str(res.message) + ("" if viol <= 1e-8 else f"; range constraints violated by {viol:.3g} rad")
+    return OptimizationResult(
+        X=X, result=final, converged=converged, message=msg, n_iter=int(res.nit), n_fev=int(res.nfev),
+        n_jev=int(getattr(res, "njev", 0) or 0), history=np.array(history), C_start=float(C_start),
+    )
+
+
+@dataclass(frozen=True)
+class MultiStartResult:
+    """best : the lowest-cost OptimizationResult; start_names : label of each start;
+    final_costs : (n_starts,) C at each start's optimum; spread : max - min of final_costs [N² m² s]."""
+
+    best: OptimizationResult
+    start_names: tuple[str, ...]
+    final_costs: np.ndarray
+    spread: float
+    runs: tuple[OptimizationResult, ...]
+
+
+def multistart(
+    costs: dict[str, TrajectoryCost],
+    par: Parameterization,
+    X_init: np.ndarray,
+    ranges: dict[str, tuple[np.ndarray, np.ndarray]],
+    gradient: str = "exact",
+    maxiter: int = TRAJ_SQP_MAXITER,
+    ftol: float = TRAJ_SQP_FTOL,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict[str, MultiStartResult]:
+    """Optimise every design from the initial trajectory, then again from each other design's optimum.
+
+    costs: design name -> TrajectoryCost; ranges: design name -> (q_lower, q_upper) [rad] for its trajectory.
+    A start that lies outside a design's range is skipped for that design.  Returns name -> MultiStartResult.
+    """
+    names = list(costs)
+    total = len(names) * len(names)
+    done = [0]
+
+    def tick():
+        done[0] += 1
+        if progress is not None:
+            progress(done[0], total)
+
+    first = {}
+    for nm in names:
+        first[nm] = optimize_trajectory(costs[nm], par, X_init, *ranges[nm], gradient=gradient, maxiter=maxiter, ftol=ftol)
+        tick()
+    out = {}
+    for nm in names:
+        runs = [first[nm]]
+        labels = ["initial"]
+        lo, hi = ranges[nm]
+        for other in names:
+            if other == nm:
+                continue
+            Xs = first[other].X
+            q = first[other].result.q
+            if np.any(q < np.asarray(lo) - 1e-9) or np.any(q > np.asarray(hi) + 1e-9):
+                tick()
+                continue
+            runs.append(optimize_trajectory(costs[nm], par, Xs, lo, hi, gradient=gradient, maxiter=maxiter, ftol=ftol))
+            labels.append(f"optimum of {other}")
+            tick()
+        fc = np.array([r.result.C for r in runs])
+        k = int(np.argmin(fc))
+        out[nm] = MultiStartResult(best=runs[k], start_names=tuple(labels), final_costs=fc,
+                                   spread=float(fc.max() - fc.min()), runs=tuple(runs))
+    return out

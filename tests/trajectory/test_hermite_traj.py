@@ -1,0 +1,93 @@
+"""Trajectory nodes (30)-(36) and the exact elimination of the constraints (2), (7)-(10)."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pnsa_cli.trajectory.hermite_traj import (
+    StopWindow, evaluate, node_vector, parameterize, range_constraint_matrix, time_grid, window_node_indices,
+)
+
+WINDOWS = [
+    StopWindow(0.0, 1.0, np.array([0.3, 0.5, -2.0]), "p1"),
+    StopWindow(5.0, 6.0, np.array([0.9, 0.8, -1.7]), "p2"),
+    StopWindow(20.0, 20.0, np.array([0.3, 0.5, -2.0]), "p5"),
+]
+
+
+def test_quadrature_is_gauss_exact():
+    g = time_grid(20.0, 10, 4)
+    assert g.weights.sum() == pytest.approx(20.0, rel=1e-14)
+    # 4 Gauss points per interval integrate degree 7 exactly: int_0^20 t^7 dt = 20^8 / 8
+    assert g.weights @ g.t**7 == pytest.approx(20.0**8 / 8, rel=1e-13)
+
+
+def test_hermite_trajectory_reproduces_a_cubic_and_its_derivatives():
+    # a global cubic is represented exactly by its node values and slopes (Section 3)
+    g = time_grid(4.0, 8, 3)
+    c = np.array([0.2, -0.5, 0.3, -0.04])
+    f = lambda t: c[0] + c[1] * t + c[2] * t**2 + c[3] * t**3  # noqa: E731
+    df = lambda t: c[1] + 2 * c[2] * t + 3 * c[3] * t**2  # noqa: E731
+    ddf = lambda t: 2 * c[2] + 6 * c[3] * t  # noqa: E731
+    X = node_vector(f(g.t_nodes)[:, None], df(g.t_nodes)[:, None], g.dt)
+    q, qd, qdd = evaluate(X, 1, g)
+    assert q[:, 0] == pytest.approx(f(g.t), abs=1e-13)
+    assert qd[:, 0] == pytest.approx(df(g.t), abs=1e-13)
+    assert qdd[:, 0] == pytest.approx(ddf(g.t), abs=1e-12)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_eliminated_constraints_hold_exactly_for_any_free_parameters(seed):
+    g = time_grid(20.0, 20, 4)
+    par = parameterize(3, g, WINDOWS)
+    z = np.random.default_rng(seed).normal(size=par.n_free)
+    X = par.X_of(z)
+    assert np.abs(par.A_eq @ X - par.b_eq).max() < 1e-14
+    # (7)-(10): at rest at q_bar for every t inside each window, not only at nodes
+    for w in WINDOWS:
+        tt = np.linspace(w.t1, w.t2, 7)
+        q, qd, qdd = evaluate(X, 3, g, tt)
+        assert q == pytest.approx(np.tile(w.q_bar, (7, 1)), abs=1e-13)
+        assert np.abs(qd).max() < 1e-13
+        if w.t2 > w.t1:  # qdd at the right edge is the right-hand limit (next interval), so skip it
+            assert np.abs(qdd[:-1]).max() < 1e-12
+    # (2): periodic position and velocity
+    q, qd, _ = evaluate(X, 3, g, np.array([0.0, 20.0]))
+    assert q[0] == pytest.approx(q[1], abs=1e-14)
+    assert qd[0] == pytest.approx(qd[1], abs=1e-14)
+    assert par.z_of(X) == pytest.approx(z, abs=1e-13)
+
+
+def test_elimination_dimension_matches_constraint_rank():
+    g = time_grid(20.0, 20, 4)
+    par = parameterize(3, g, WINDOWS)
+    assert par.n_free + np.linalg.matrix_rank(par.A_eq) == par.X_fixed.size
+    # dt = 1 s: p1 fixes nodes 0, 1; p2 nodes 5, 6; p5 node 20 (= node 0 by periodicity):
+    # 21 - 5 = 16 free nodes per joint, each with a value and a slope
+    assert par.n_free == 3 * 2 * 16
+
+
+def test_misaligned_window_is_rejected():
+    g = time_grid(20.0, 15, 4)  # dt = 4/3 s: t = 1 s is not a node
+    with pytest.raises(ValueError, match="not a trajectory node time"):
+        window_node_indices(WINDOWS[0], g)
+
+
+def test_conflicting_periodic_windows_are_rejected():
+    g = time_grid(20.0, 20, 2)
+    bad = [WINDOWS[0], StopWindow(20.0, 20.0, np.array([0.0, 0.0, 0.0]), "p5")]
+    with pytest.raises(ValueError, match="periodicity"):
+        parameterize(3, g, bad)
+
+
+def test_range_constraint_rows_give_q_at_samples_and_nodes():
+    g = time_grid(20.0, 10, 3)
+    X = np.random.default_rng(0).normal(size=2 * 2 * 11)
+    L = range_constraint_matrix(2, g)
+    q, _, _ = evaluate(X, 2, g)
+    R = L.shape[0] // 2
+    assert (L @ X)[:len(g.t)] == pytest.approx(q[:, 0])
+    assert (L @ X)[R:R + len(g.t)] == pytest.approx(q[:, 1])
+    assert (L @ X)[len(g.t):R] == pytest.approx(X[0:22:2])

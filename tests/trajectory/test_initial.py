@@ -1,0 +1,44 @@
+"""The initial trajectory (stated reading of Fig. 3): rest in each window, joint-space smoothstep between."""
+
+import numpy as np
+import pytest
+
+from pnsa_cli.trajectory.hermite_traj import evaluate, time_grid
+from pnsa_cli.trajectory.initial import initial_trajectory
+from pnsa_cli.trajectory.paper_example import TABLE1, fit_schmit_arm, schmit_robot, table1_windows
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return schmit_robot(fit_schmit_arm().params)
+
+
+@pytest.mark.parametrize("n_t", [20, 40, 60])
+def test_initial_trajectory_is_exact_smoothstep_for_any_aligned_grid(robot, n_t):
+    W = table1_windows(robot)
+    g = time_grid(20.0, n_t, 3)
+    X = initial_trajectory(W, g)
+    # segment p1 -> p2 on [1, 5] s: q = qa + (qb - qa)(3 s^2 - 2 s^3), s = (t - 1)/4
+    t = np.linspace(1.0, 5.0, 17)
+    s = (t - 1.0) / 4.0
+    expect = W[0].q_bar + np.outer(3 * s**2 - 2 * s**3, W[1].q_bar - W[0].q_bar)
+    q, qd, _ = evaluate(X, 3, g, t)
+    assert q == pytest.approx(expect, abs=1e-13)
+    assert qd[[0, -1]] == pytest.approx(np.zeros((2, 3)), abs=1e-13)
+
+
+def test_initial_trajectory_puts_end_effector_on_table1_waypoints(robot):
+    W = table1_windows(robot)
+    g = time_grid(20.0, 20, 3)
+    X = initial_trajectory(W, g)
+    for (name, t1, t2, p), w in zip(TABLE1, W):
+        q, _, _ = evaluate(X, 3, g, np.array([t1, 0.5 * (t1 + t2), t2]))
+        assert robot.forward_kinematics(q) == pytest.approx(np.tile(p, (3, 1)), abs=1e-12), name
+
+
+def test_overlapping_windows_rejected(robot):
+    W = table1_windows(robot)
+    from dataclasses import replace
+    bad = [W[0], replace(W[1], t1=1.0)]
+    with pytest.raises(ValueError, match="overlap"):
+        initial_trajectory(bad, time_grid(20.0, 20, 2))
