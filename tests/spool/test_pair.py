@@ -1,0 +1,82 @@
+"""Antagonistic pair (S11)-(S13): a sign-changing joint spring realised within 1 % of its peak."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pnsa_cli.errors import NumericsError
+from pnsa_cli.spool.pair import check_pair, shift_constant, synthesize_pair
+from pnsa_cli.spool.synthesis import LinearSpring
+from pnsa_cli.tolerances import SPOOL_PAIR_SHIFT_MARGIN
+
+
+def brief_profile(q):
+    # the brief's smooth sign-changing profile w(q) = 2 sin(2q) - 0.5 q [Nm] on [-1, 1] rad
+    return 2.0 * np.sin(2.0 * q) - 0.5 * q
+
+
+@pytest.fixture(scope="module")
+def pair():
+    q = np.linspace(-1.0, 1.0, 81)
+    return synthesize_pair(q, brief_profile(q), LinearSpring(300.0, 50.0, 0.15), n=2.0, joint="elbow")
+
+
+def test_shift_constant_keeps_the_stated_margin(pair):
+    w = pair.w
+    assert pair.c == pytest.approx(-w.min() + SPOOL_PAIR_SHIFT_MARGIN * np.abs(w).max(), rel=1e-15)
+    assert np.min(w + pair.c) == pytest.approx(SPOOL_PAIR_SHIFT_MARGIN * np.abs(w).max(), rel=1e-12)
+    assert shift_constant(np.array([1.0, 2.0])) == pytest.approx(0.2)  # already positive: margin only
+
+
+def test_pair_torque_sums_to_the_target(pair):
+    # (S11)-(S12) on the designs themselves: n tau_1(n q) - n tau_2(-n q) = w at the samples
+    s1, s2, n = pair.spool1, pair.spool2, pair.n
+    w1 = n * np.interp(n * pair.q, s1.phi, s1.tau)
+    w2 = n * np.interp(-n * pair.q, s2.phi, s2.tau)
+    assert np.max(np.abs(w1 - w2 - pair.w)) < 1e-12
+    assert np.max(np.abs(s2.tau - pair.c / n)) < 1e-15
+    assert s2.q[0] == pytest.approx(1.0) and s2.q[-1] == pytest.approx(-1.0)  # preloaded at q_max
+
+
+def test_forward_pair_matches_the_sign_changing_target_within_one_percent(pair):
+    # Brief's target: < 1 % of peak |w| at the default resolution; measured ~1e-6.
+    ch = check_pair(pair)
+    assert ch.max_rel_error < 1e-2
+    assert ch.max_rel_error < 1e-5
+    assert ch.rms_rel_error < ch.max_rel_error
+    # energy cross-check: d(E_1 + E_2)/dq by central differences equals the force x arm torque
+    assert ch.energy_max_rel_error < 1e-6
+    assert np.all(ch.spool1.taut) and np.all(ch.spool2.taut)
+    assert np.any(ch.w_realised < 0) and np.any(ch.w_realised > 0)
+
+
+def test_pair_failures_name_the_joint():
+    q = np.linspace(-1.0, 1.0, 81)
+    w = brief_profile(q)
+    # too small a shift: spool 1 would have to push
+    with pytest.raises(NumericsError, match=r"slack.*joint 'elbow'"):
+        synthesize_pair(q, w, LinearSpring(300.0, 50.0, 0.15), n=2.0, joint="elbow", c=1.0)
+    # n = 1 packs the profile into 2 rad of spool: concave where w bends fastest
+    with pytest.raises(NumericsError, match=r"not convex.*joint 'elbow'"):
+        synthesize_pair(q, w, LinearSpring(1000.0, 20.0, 0.15), n=1.0, joint="elbow")
+
+
+def test_progress_reaches_total():
+    q = np.linspace(-1.0, 1.0, 41)
+    p = synthesize_pair(q, brief_profile(q), LinearSpring(300.0, 50.0, 0.15), n=2.0, joint="j", n_points=181)
+    calls = []
+    check_pair(p, progress=lambda d, t: calls.append((d, t)))
+    assert calls[-1][0] == calls[-1][1] and len(calls) == 6
+
+
+@settings(max_examples=15, deadline=None)
+@given(a=st.floats(0.2, 5.0), b=st.floats(-0.5, 0.5))
+def test_pair_realises_scaled_profiles(a, b):
+    # any profile a (2 sin 2q) + b q with springs scaled by a keeps the 1 % target ((S16) scaling)
+    q = np.linspace(-1.0, 1.0, 61)
+    w = a * 2.0 * np.sin(2.0 * q) + b * q
+    p = synthesize_pair(q, w, LinearSpring(300.0 * a, 50.0 * a, 0.15), n=2.0, joint="j", n_points=361)
+    assert check_pair(p).max_rel_error < 1e-2
