@@ -160,6 +160,10 @@ def _unit(info: FieldInfo | None) -> str:
     return "" if unit in ("", "1") else f" {unit}"
 
 
+def _num(value: Any) -> str:
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
 def _message(err: dict[str, Any], model: type[BaseModel]) -> tuple[str, str]:
     loc = [p for p in err["loc"] if not (isinstance(p, str) and (p.startswith("function-") or p == "literal"))]
     path = ".".join(str(p) for p in loc)
@@ -185,7 +189,7 @@ def _message(err: dict[str, Any], model: type[BaseModel]) -> tuple[str, str]:
     }
     if kind in bounds:
         op, key = bounds[kind]
-        return path, f"must be {op} {ctx.get(key)}{unit} (got {got!r})"
+        return path, f"must be {op} {_num(ctx.get(key))}{unit} (got {got!r})"
     if kind == "finite_number":
         return path, f"must be a finite number (got {got!r})"
     if kind in ("float_parsing", "float_type", "int_parsing", "int_type", "int_from_float"):

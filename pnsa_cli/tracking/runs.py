@@ -9,6 +9,7 @@ import re
 import subprocess
 import sys
 from datetime import UTC, datetime
+from functools import cache
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -43,18 +44,24 @@ def new_run_id(started: datetime, name: str, resolved: dict[str, Any]) -> str:
     return f"{started:%Y%m%dT%H%M%SZ}_{safe_name(name)}_{spec_hash(resolved)[:8]}"
 
 
-def environment() -> dict[str, Any]:
-    versions = {}
+@cache
+def _package_versions() -> dict[str, str | None]:
+    versions: dict[str, str | None] = {}
     for pkg in KEY_PACKAGES:
         try:
             versions[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:
             versions[pkg] = None
+    return versions
+
+
+def environment() -> dict[str, Any]:
+    """What produced a run: pnsa, Python, key packages, platform, git commit and dirty flag."""
     return {
         "pnsa": __version__,
         "python": sys.version.split()[0],
         "platform": platform.platform(),
-        "packages": versions,
+        "packages": _package_versions(),
         "git": _git_state(),
     }
 

@@ -158,9 +158,9 @@ def _atomic_write_bytes(path: Path, payload: bytes) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
+            # No fsync: the rename already guarantees that a killed process leaves either the old
+            # file or the whole new one; surviving power loss is not worth 4 ms per file here.
             fh.write(payload)
-            fh.flush()
-            os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
         with _suppress():
