@@ -1,15 +1,18 @@
 """Antagonistic pair of cable spools that together realise a joint spring torque of either sign.
 
-Schmit & Okada 2012, Section 6: one spool mechanism only pulls, so the joint profile w(q) is shifted
-up by a constant c to be strictly positive and realised by spool 1, while spool 2 realises the
-constant -c (the "constant spring"), mounted so that it winds when the joint turns negative:
+Schmit & Okada 2012, Section 6. w(q) is the paper's spring torque: the torque the spring applies to
+the joint, entering (1) as A q'' + B = u + w, with restoring torque -w and stiffness -dw/dq (Sec. 4.3,
+(63)). A conservative mechanism with energy E(q) applies -dE/dq, so the pair must store
+dE/dq = -w. One spool mechanism only pulls (its restoring torque is > 0), so the restoring torque -w is
+shifted up by a constant c and realised by spool 1, while spool 2 realises the constant -c (the
+"constant spring"), mounted so that it winds when the joint turns negative:
 
-  (S11) spool 1: phi_1 = n q,  tau_1 = (w + c) / n
-  (S12) spool 2: phi_2 = -n q, tau_2 = c / n, so that d(E_1 + E_2)/dq = n tau_1 - n tau_2 = w
-  (S13) c = max(0, -min w) + SPOOL_PAIR_SHIFT_MARGIN * max |w|
+  (S11) spool 1: phi_1 = n q,  tau_1 = (c - w) / n
+  (S12) spool 2: phi_2 = -n q, tau_2 = c / n,  so d(E_1 + E_2)/dq = n tau_1 - n tau_2 = -w
+  (S13) c = max(0, max w) + SPOOL_PAIR_SHIFT_MARGIN * max |w|
 
-w is the restoring torque w = dE/dq [Nm] (positive stiffness = increasing w, as in Fig. 5's caption);
-see docs/paper-notes/spool.md for how it relates to the sign of w in (1).
+(tau = dE/dphi is each spool's restoring torque, as in ``synthesis``.) See docs/paper-notes/spool.md
+for why this differs in sign from a literal "spool torque = w/n".
 """
 
 from __future__ import annotations
@@ -41,8 +44,8 @@ class PairDesign:
 class PairCheck:
     """Forward check of a pair against the target w(q) at the given joint angles.
 
-    q [rad], w_target [Nm], w_realised [Nm] (n tau_1 - n tau_2 from the cable geometry), w_energy [Nm]
-    (the same from d(E_1 + E_2)/dq by central differences), max_rel_error and rms_rel_error of
+    q [rad], w_target [Nm], w_realised [Nm] (the torque applied to the joint, -(n tau_1 - n tau_2),
+    from the cable geometry), w_energy [Nm] (the same, -d(E_1 + E_2)/dq, by central differences), max_rel_error and rms_rel_error of
     w_realised - w_target relative to max |w_target|, energy_max_rel_error of w_energy - w_realised
     on the same scale, and each spool's forward result (phi_1 = n q, phi_2 = -n q).
     """
@@ -60,12 +63,12 @@ class PairCheck:
 
 
 def shift_constant(w: np.ndarray, margin: float = SPOOL_PAIR_SHIFT_MARGIN) -> float:
-    """(S13) the constant c [Nm] that makes w + c >= margin * max|w| > 0."""
+    """(S13) the constant c [Nm] that makes spool 1's restoring torque c - w >= margin * max|w| > 0."""
     w = np.asarray(w, dtype=float)
     peak = float(np.max(np.abs(w)))
     if not peak > 0.0:
         raise ValueError("the torque profile is identically zero; no spool is needed")
-    return max(0.0, -float(np.min(w))) + margin * peak
+    return max(0.0, float(np.max(w))) + margin * peak
 
 
 def synthesize_pair(
@@ -86,13 +89,14 @@ def synthesize_pair(
     Parameters
     ----------
     q : strictly increasing joint angles [rad] spanning the joint range.
-    w : target restoring torque w = dE/dq [Nm] at q, any sign.
+    w : target spring torque [Nm] at q, any sign: the torque applied to the joint as in (1), so the
+        restoring torque is -w and the stiffness -dw/dq (Sec. 4.3).
     spring1, spring2 : linear spring (k_s [N/m], F_0 [N], anchor distance d [m]) of each spool;
         spring2 defaults to spring1. Each carries its preload at its own spool's first angle
         (q_min for spool 1, q_max for spool 2).
     n : reduction ratio phi = n q [-], > 0.
     joint : joint name for error messages.
-    c : shift [Nm]; default (S13). Must make w + c > 0.
+    c : shift [Nm]; default (S13). Must make c - w > 0.
     n_points, r_min, r_max : as in ``synthesize_spool``.
     """
     q = np.asarray(q, dtype=float)
@@ -102,7 +106,7 @@ def synthesize_pair(
     c = shift_constant(w) if c is None else float(c)
     spring2 = spring1 if spring2 is None else spring2
     # (S11)
-    s1 = synthesize_spool(n * q, (w + c) / n, spring1, joint=joint, gear=n, n_points=n_points,
+    s1 = synthesize_spool(n * q, (c - w) / n, spring1, joint=joint, gear=n, n_points=n_points,
                           r_min=r_min, r_max=r_max)
     # (S12) spool 2's own angle runs the other way, so its grid is q reversed
     s2 = synthesize_spool(-n * q[::-1], np.full(q.size, c / n), spring2, joint=joint, gear=-n,
@@ -110,9 +114,26 @@ def synthesize_pair(
     return PairDesign(joint=joint, q=q, w=w, c=c, n=float(n), spool1=s1, spool2=s2)
 
 
-def check_pair(pair: PairDesign, *, progress: Callable[[int, int], None] | None = None) -> PairCheck:
-    """Forward-check both spools of a pair at the pair's own joint samples q, against its w."""
-    q, w, n = pair.q, pair.w, pair.n
+def check_pair(
+    pair: PairDesign,
+    q: np.ndarray | None = None,
+    w: np.ndarray | None = None,
+    *,
+    progress: Callable[[int, int], None] | None = None,
+) -> PairCheck:
+    """Forward-check both spools of a pair against the target torque.
+
+    q, w : joint angles [rad] and target torque [Nm] there; default the pair's own samples. Give
+        both to check between the samples (e.g. the analytic or Hermite profile on a dense grid).
+    progress : optional callback progress(done, total).
+    """
+    if (q is None) != (w is None):
+        raise ValueError("give both q and w, or neither")
+    q = pair.q if q is None else np.asarray(q, dtype=float)
+    w = pair.w if w is None else np.asarray(w, dtype=float)
+    if q.shape != w.shape:
+        raise ValueError(f"q and w must have one shape, got {q.shape} and {w.shape}")
+    n = pair.n
 
     def step(k: int) -> Callable[[int, int], None] | None:
         if progress is None:
@@ -121,9 +142,9 @@ def check_pair(pair: PairDesign, *, progress: Callable[[int, int], None] | None 
 
     f1 = forward_design(pair.spool1, n * q, progress=step(0))
     f2 = forward_design(pair.spool2, -n * q, progress=step(1))
-    # (S12) dE_1/dq = n tau_1, dE_2/dq = -n tau_2
-    w_real = n * f1.torque - n * f2.torque
-    w_energy = n * f1.torque_energy - n * f2.torque_energy
+    # (S12) dE_1/dq = n tau_1, dE_2/dq = -n tau_2; the joint receives -dE/dq
+    w_real = -(n * f1.torque - n * f2.torque)
+    w_energy = -(n * f1.torque_energy - n * f2.torque_energy)
     peak = float(np.max(np.abs(w)))
     err = w_real - w
     return PairCheck(

@@ -15,8 +15,8 @@ Mechanism (the "top-tangent" winding used everywhere in this package):
     contact point, so the whole arc gets wound as phi runs up to phi_max.
 
 Sign convention: ``tau`` is the restoring torque tau = dE_spring/dphi (what must be applied to turn
-the spool by +phi); the spool applies -tau to its shaft. A joint profile w with w = dE/dq (Fig. 5's
-"increasing restoring torque = positive stiffness") maps to tau = w/n on phi = n q.
+the spool by +phi); the spool applies -tau to its shaft. ``pair`` maps the paper's joint torque w
+(applied to the joint, (1)) onto two such spools.
 """
 
 from __future__ import annotations
