@@ -29,6 +29,10 @@ QP_KKT_RTOL = 1e-9
 QP_ACTIVE_SET_MAX_CHANGES = 50
 # Rows whose |infeasibility certificate| exceeds this fraction of its maximum are named as conflicting.
 QP_INFEASIBILITY_CERT_RTOL = 1e-4
+# Relaxation of the strict KKT inequalities (82)-(83) in the active-set enumeration (kkt.py), and
+# the largest m it accepts (2^20 small solves is already minutes).
+KKT_ENUM_RTOL = 1e-9
+KKT_ENUM_MAX_CONSTRAINTS = 20
 
 # --- robot and trajectory (robot/, trajectory/) ------------------------------------------------
 # Geometry checks of the yaw-pitch-pitch arm read from a URDF [m]: URDF numbers are printed with
@@ -62,6 +66,10 @@ TRAJ_SQP_MAXITER = 300
 TRAJ_NODE_ALIGN_TOL = 1e-9
 # Minimum stiffness of the Fig. 7 constrained spring at p1-p4 [N m/rad].
 TRAJ_FIG7_MIN_STIFFNESS = 0.05
+# Points of the q grid on which spring profiles w_i(q) and stiffness are reported (plots, Figs. 5-7).
+TRAJ_PROFILE_POINTS = 201
+# Fig. 6 λ_1 values [s rad^4]: the paper's 0.2 and a decade either side plus the near-linear end.
+TRAJ_FIG6_LAMBDAS = (0.02, 0.2, 2.0, 20.0, 200.0)
 
 # --- spool (spool/) -----------------------------------------------------------------------------
 # Default number of spool angles the outline is synthesised at (uniform in phi). 721 points over a
