@@ -55,10 +55,9 @@ TRAJ_REPORT_GAUSS_POINTS = 8
 TRAJ_DEFAULT_NT = 40
 # Default number of spring intervals N per joint (Section 3, (15)); the paper's Note 3: N < 8.
 TRAJ_DEFAULT_SPRING_N = 6
-# Curvature weights lambda_i (61): "nonlinear" design uses the paper's Fig. 6 value 0.2; the "linear"
-# design uses a lambda large enough that max |w''| Δq^2 / max |w| < 1e-3 on the paper example.
+# Curvature weight lambda_i (61) of the "nonlinear" Table 2 design [s rad^4]: the paper's Fig. 6 value
+# for the Fig. 5(a) spring. The "linear" design is the exact lambda -> inf limit (affine least squares).
 TRAJ_LAMBDA_NONLINEAR = 0.2
-TRAJ_LAMBDA_LINEAR = 1e5
 # Outer SQP (scipy SLSQP) on C*(X): stop when the relative cost change is below this, or after the cap.
 TRAJ_SQP_FTOL = 1e-10
 TRAJ_SQP_MAXITER = 300
