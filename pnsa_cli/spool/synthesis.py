@@ -1,7 +1,8 @@
 """Noncircular cable spool whose linear spring, pulling the wound cable, realises a target torque profile.
 
 Schmit & Okada 2012, Section 6 (the mechanism of their ref. [36]); the paper gives no synthesis
-equations, so the derivation (S1)-(S13) is ours and is written out in ``docs/paper-notes/spool.md``.
+equations, so the derivation is ours: (S1)-(S10) here, the pair (S11)-(S13) in ``pair.py``, all
+written out in ``docs/paper-notes/spool.md``.
 
 Mechanism (the "top-tangent" winding used everywhere in this package):
   * the spool turns about O by phi (counter-clockwise positive); its body frame coincides with the
@@ -22,6 +23,7 @@ the spool by +phi); the spool applies -tau to its shaft. ``pair`` maps the paper
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
@@ -126,6 +128,14 @@ class _Arc:
     rho: np.ndarray | None
 
 
+class _ArmReachesAnchor(NumericsError):
+    """The spring is too soft for the anchor distance: r = tau/F >= d (S4)-(S6)."""
+
+
+class _Cusp(NumericsError):
+    """The cable tangent reverses its turning, (S7) fails."""
+
+
 def _where(joint: str, phi: float, gear: float) -> str:
     return f"q = {phi / gear:.6g} rad (spool phi = {phi:.6g} rad) of joint '{joint}'"
 
@@ -162,17 +172,14 @@ def _arc(spline: CubicSpline, phi: np.ndarray, spring: LinearSpring, *, joint: s
     # (S2) stored energy = work of the target torque from phi_min
     anti = spline.antiderivative()
     W = anti(phi) - anti(phi[0])
-    # (S3) spring force from the energy balance F_0 delta + k_s delta^2 / 2 = W
-    F2 = F_0 * F_0 + 2.0 * k_s * W
-    bad = np.flatnonzero(~(F2 > 0.0) | (F_0 <= 0.0))
-    if bad.size:
-        i = bad[0]
-        Fi = np.sqrt(max(F2[i], 0.0))
+    # the spring carries F_0 at phi_min: a cable without tension there is slack
+    if not F_0 > 0.0:
         raise NumericsError(
-            f"cable would go slack: spring force {Fi:.6g} N (preload F_0 = {F_0:.6g} N) is not positive at "
-            + _where(joint, phi[i], gear)
+            f"cable would go slack: spring force {F_0:.6g} N (the preload F_0) is not positive at "
+            + _where(joint, phi[0], gear)
         )
-    F = np.sqrt(F2)
+    # (S3) spring force from the energy balance F_0 delta + k_s delta^2 / 2 = W (W >= 0 as tau > 0)
+    F = np.sqrt(F_0 * F_0 + 2.0 * k_s * W)
     # (S3) delta = (F - F_0)/k_s written without the 0/0 of a constant-force spring
     delta = 2.0 * W / (F + F_0)
     # (S4) moment arm from torque = force x arm
@@ -180,7 +187,7 @@ def _arc(spline: CubicSpline, phi: np.ndarray, spring: LinearSpring, *, joint: s
     bad = np.flatnonzero(r >= d)
     if bad.size:
         i = bad[0]
-        raise NumericsError(
+        raise _ArmReachesAnchor(
             f"moment arm {r[i]:.6g} m reaches the anchor distance d = {d:.6g} m (spring too soft) at "
             + _where(joint, phi[i], gear)
         )
@@ -196,7 +203,7 @@ def _arc(spline: CubicSpline, phi: np.ndarray, spring: LinearSpring, *, joint: s
     bad = np.flatnonzero(psi_dot <= 0.0)
     if bad.size:
         i = bad[0]
-        raise NumericsError(
+        raise _Cusp(
             f"spool outline is not convex: the cable tangent reverses its turning (cusp, dpsi/dphi = "
             f"{psi_dot[i]:.3g}) at " + _where(joint, phi[i], gear)
         )
@@ -365,17 +372,17 @@ def stiffness_for_max_radius(
     W_end = float(spline.integrate(grid[0], grid[-1]))
     if not W_end > 0.0:
         raise NumericsError(f"target torque of joint '{joint}' stores no energy over the range; cannot size the spool")
-    # stiffness at which the spring's stored energy doubles its force^2 over the range, (S3)
+    # stiffness at which the force grows by sqrt(2) over the range (2 k_s W_end = F_0^2 in (S3))
     k_ref = F_0 * F_0 / (2.0 * W_end)
 
     def excess(log_k: float) -> float | None:
         try:
             a = _arc(spline, grid, LinearSpring(float(np.exp(log_k)), F_0, d), joint=joint, gear=gear,
                      with_curvature=False)
-        except NumericsError as e:
-            if "reaches the anchor" in str(e):
-                return d - r_target  # too soft: larger than any admissible spool
-            return None  # cusp: this stiffness gives no outline at all
+        except _ArmReachesAnchor:
+            return d - r_target  # too soft: larger than any admissible spool
+        except _Cusp:
+            return None  # this stiffness gives no outline at all
         return float(np.max(np.hypot(a.x, a.y))) - r_target
 
     log_k = np.log(k_ref) + np.linspace(np.log(SPOOL_STIFFNESS_SCAN_LO), np.log(SPOOL_STIFFNESS_SCAN_HI),
