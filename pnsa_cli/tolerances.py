@@ -71,11 +71,11 @@ TRAJ_PROFILE_POINTS = 201
 TRAJ_FIG6_LAMBDAS = (0.02, 0.2, 2.0, 20.0, 200.0)
 
 # --- spool (spool/) -----------------------------------------------------------------------------
-# Default number of spool angles the outline is synthesised at (uniform in phi). 721 points over a
-# 2 rad range keep the polygon's torque error ~1e-4 of peak on the tests' sign-changing profile.
+# Default number of spool angles the outline is synthesised at (uniform in phi). The polygon's torque
+# error is O(h^2); 721 points give 1.5e-6 of peak |w| on the tests' sign-changing pair (4 rad of spool).
 SPOOL_DEFAULT_N_PHI = 721
-# Shift margin of the antagonistic pair (S13): c = max(0, -min w) + margin * max|w|, so spool 1's
-# torque stays >= margin * peak and its moment arm never collapses to zero.
+# Shift margin of the antagonistic pair (S13): c = max(0, max w) + margin * max|w|, so spool 1's
+# restoring torque c - w stays >= margin * peak and its moment arm never collapses to zero.
 SPOOL_PAIR_SHIFT_MARGIN = 0.1
 # The closing hub of the outline is a circle of this fraction of the smallest moment arm: strictly
 # inside every cable line, so it never touches the cable, and it puts the axis O inside the part.
