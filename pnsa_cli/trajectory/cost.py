@@ -26,6 +26,7 @@ import numpy as np
 from pnsa_cli.errors import NumericsError
 from pnsa_cli.robot.model import Robot
 from pnsa_cli.springs import cost as sc
+from pnsa_cli.springs import qp
 from pnsa_cli.springs.cost import SpringGrid
 from pnsa_cli.tolerances import TRAJ_REPORT_GAUSS_POINTS, TRAJ_REPORT_MIN_INTERVALS
 from pnsa_cli.trajectory.hermite_traj import TimeGrid, evaluate
@@ -112,6 +113,7 @@ class TrajectoryCost:
         self.springs = springs
         self.n = robot.n
         self.spring_grid: SpringGrid | None = None
+        self._qp = None  # stiffness-constrained QP, set up on first use (springs.qp)
         if springs is not None:
             springs.check(self.n)
             self.spring_grid = springs.grid()
@@ -139,13 +141,13 @@ class TrajectoryCost:
             return lin.Y, lin.C_star, lin.C_star
         design = sc.optimal_springs(terms, sp.lam if sp.lam is not None else 0.0)
         if sp.has_constraints():
-            from pnsa_cli.springs import qp
-
-            con = qp.stiffness_constrained_springs(
-                terms, design, [np.asarray(p, float) for p in sp.stiffness_points],
-                [np.asarray(d, float) for d in sp.stiffness_min],
-            )
-            return con.Y, con.C_star, con.C_actuator
+            if self._qp is None:
+                cons = qp.stiffness_constraints(self.spring_grid, [list(p) for p in sp.stiffness_points],
+                                                [list(d) for d in sp.stiffness_min])
+                self._qp = qp.StiffnessConstrainedSprings.for_grid(self.spring_grid, cons)
+            con = self._qp.solve_design(design)
+            c_act, pen = sc.evaluate_cost(terms, con.Y, sp.lam if sp.lam is not None else 0.0)
+            return con.Y, c_act + pen, c_act
         return design.Y, design.C_star, design.C_actuator
 
     def evaluate(self, X: np.ndarray, gradient: bool = True) -> CostResult:

@@ -1,0 +1,283 @@
+"""Designs compared in Schmit & Okada 2012, Table 2, plus the λ sweep (Fig. 6) and the stiffness-constrained spring (Fig. 7).
+
+Table 2: no spring (u = u0), optimal linear spring, optimal nonlinear spring; each on the initial
+trajectory (springs optimal for it) and on its own co-optimised trajectory (Section 4.4, SLSQP on
+C*(X), multi-start).  Reported per design: mean |u_i| = (1/T)∫|u_i| dt and the cost C (11) without
+the curvature penalty, on a fine report grid.  The "linear" design is the λ -> ∞ limit (exact affine
+least-squares spring, the paper used "λ_i big enough"); the "nonlinear" design uses λ_i = 0.2 by
+default (the Fig. 6 value of the Fig. 5(a) spring).
+Fig. 6: spring 1's profile on a fixed trajectory for several λ_1 (other λ_i unchanged).
+Fig. 7: spring 1 with stiffness -dw_1/dq_1 >= 0.05 N m/rad at the waypoint angles p1-p4.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from pnsa_cli.robot.model import Robot
+from pnsa_cli.springs import cost as sc
+from pnsa_cli.tolerances import (
+    TRAJ_DEFAULT_NT, TRAJ_DEFAULT_SPRING_N, TRAJ_GAUSS_POINTS, TRAJ_LAMBDA_NONLINEAR, TRAJ_PROFILE_POINTS,
+    TRAJ_SQP_FTOL, TRAJ_SQP_MAXITER,
+)
+from pnsa_cli.trajectory.cost import SpringOptions, TrajectoryCost
+from pnsa_cli.trajectory.hermite_traj import StopWindow, parameterize, time_grid
+from pnsa_cli.trajectory.initial import initial_trajectory
+from pnsa_cli.trajectory.optimize import multistart
+
+DESIGNS = ("none", "linear", "nonlinear")
+TRAJECTORIES = ("initial", "optimal")
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """One row-half of Table 2.
+
+    design : "none" | "linear" | "nonlinear"; trajectory : "initial" | "optimal";
+    X : node vector (35); Y : (n, 2(N+1)) spring parameters (25) [N m] ((n, 0) for no spring);
+    t, q, qd, qdd, u0, w, u : report-grid samples (S,), (S, n) [s, rad, rad/s, rad/s², N m];
+    mean_abs_u : (n,) [N m]; C11 : (11) without penalty [N² m² s]; C : optimised objective (60) [N² m² s];
+    q_profile, w_profile, stiffness_profile : (n, P) spring angle grid [rad], torque w_i [N m] and
+    stiffness -dw_i/dq_i [N m/rad] (zeros for no spring);
+    converged : SLSQP success (True for the initial trajectory); message : solver message;
+    start_names, final_costs, spread : multi-start labels, final C of each start [N² m² s], max - min.
+    """
+
+    design: str
+    trajectory: str
+    X: np.ndarray
+    Y: np.ndarray
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    u0: np.ndarray
+    w: np.ndarray
+    u: np.ndarray
+    mean_abs_u: np.ndarray
+    C11: float
+    C: float
+    q_profile: np.ndarray
+    w_profile: np.ndarray
+    stiffness_profile: np.ndarray
+    converged: bool
+    message: str
+    start_names: tuple[str, ...]
+    final_costs: np.ndarray
+    spread: float
+
+
+@dataclass(frozen=True)
+class DesignComparison:
+    """The six designs of Table 2.
+
+    rows : tuple of (trajectory, design) in table order (initial none/linear/nonlinear, optimal ...);
+    results : tuple of DesignResult in the same order; mean_abs_u : (6, n) [N m]; C11 : (6,) [N² m² s];
+    q_min, q_max : spring ranges [rad]; n_spring : N; lam_nonlinear : (n,) λ of the nonlinear design;
+    n_t : trajectory intervals; T : period [s].
+    """
+
+    rows: tuple[tuple[str, str], ...]
+    results: tuple[DesignResult, ...]
+    mean_abs_u: np.ndarray
+    C11: np.ndarray
+    q_min: np.ndarray
+    q_max: np.ndarray
+    n_spring: int
+    lam_nonlinear: np.ndarray
+    n_t: int
+    T: float
+
+    def get(self, trajectory: str, design: str) -> DesignResult:
+        return self.results[self.rows.index((trajectory, design))]
+
+
+def spring_options(design: str, q_min, q_max, n_spring: int, lam_nonlinear) -> SpringOptions | None:
+    """SpringOptions of a Table 2 design (None for no spring)."""
+    if design == "none":
+        return None
+    if design == "linear":
+        return SpringOptions(np.asarray(q_min, float), np.asarray(q_max, float), n_spring, kind="linear")
+    if design == "nonlinear":
+        return SpringOptions(np.asarray(q_min, float), np.asarray(q_max, float), n_spring, kind="nonlinear",
+                             lam=np.broadcast_to(np.asarray(lam_nonlinear, float), np.shape(q_min)).copy())
+    raise ValueError(f"unknown design {design!r}; expected one of {DESIGNS}")
+
+
+def spring_profiles(cost: TrajectoryCost, Y: np.ndarray, n_points: int = TRAJ_PROFILE_POINTS):
+    """(q grid (n, P) [rad], w (n, P) [N m], stiffness -dw/dq (n, P) [N m/rad]) of the design's springs."""
+    n = cost.n
+    if cost.springs is None:
+        lo, hi = cost.robot.q_lower, cost.robot.q_upper
+        qg = np.linspace(lo, hi, n_points).T
+        return qg, np.zeros_like(qg), np.zeros_like(qg)
+    sg = cost.spring_grid
+    qg = np.linspace(sg.q_min, sg.q_max, n_points)  # (P, n)
+    w = sc.spring_torque(Y.ravel(), qg, sg, 0)
+    k = -sc.spring_torque(Y.ravel(), qg, sg, 1)
+    return qg.T, w.T, k.T
+
+
+def _result(cost: TrajectoryCost, X, design, trajectory, converged=True, message="initial trajectory",
+            start_names=(), final_costs=np.zeros(0), spread=0.0) -> DesignResult:
+    rep = cost.report(X)
+    qg, wg, kg = spring_profiles(cost, rep.Y)
+    return DesignResult(
+        design=design, trajectory=trajectory, X=np.asarray(X, float).copy(), Y=rep.Y, t=rep.t, q=rep.q, qd=rep.qd,
+        qdd=rep.qdd, u0=rep.u0, w=rep.w, u=rep.u, mean_abs_u=rep.mean_abs_u, C11=rep.C11, C=rep.C,
+        q_profile=qg, w_profile=wg, stiffness_profile=kg, converged=bool(converged), message=str(message),
+        start_names=tuple(start_names), final_costs=np.asarray(final_costs, float), spread=float(spread),
+    )
+
+
+def compare_designs(
+    robot: Robot,
+    windows: list[StopWindow],
+    T: float,
+    q_min: np.ndarray,
+    q_max: np.ndarray,
+    n_t: int = TRAJ_DEFAULT_NT,
+    n_spring: int = TRAJ_DEFAULT_SPRING_N,
+    lam_nonlinear=TRAJ_LAMBDA_NONLINEAR,
+    n_gauss: int = TRAJ_GAUSS_POINTS,
+    maxiter: int = TRAJ_SQP_MAXITER,
+    ftol: float = TRAJ_SQP_FTOL,
+    progress: Callable[[int, int], None] | None = None,
+) -> DesignComparison:
+    """Table 2: the three designs on the initial trajectory and co-optimised (multi-start SLSQP).
+
+    q_min, q_max (n,) [rad] are the spring ranges, also used as the trajectory's joint ranges (3) so that
+    every design's trajectory stays where its springs are defined (and every optimum can seed the others).
+    """
+    q_min, q_max = np.asarray(q_min, float), np.asarray(q_max, float)
+    grid = time_grid(T, n_t, n_gauss)
+    par = parameterize(robot.n, grid, windows)
+    X0 = initial_trajectory(windows, grid)
+    lam = np.broadcast_to(np.asarray(lam_nonlinear, float), (robot.n,)).copy()
+    costs = {d: TrajectoryCost(robot, grid, spring_options(d, q_min, q_max, n_spring, lam)) for d in DESIGNS}
+    ms = multistart(costs, par, X0, {d: (q_min, q_max) for d in DESIGNS}, maxiter=maxiter, ftol=ftol, progress=progress)
+    rows, results = [], []
+    for d in DESIGNS:
+        rows.append(("initial", d))
+        results.append(_result(costs[d], X0, d, "initial"))
+    for d in DESIGNS:
+        m = ms[d]
+        rows.append(("optimal", d))
+        results.append(_result(costs[d], m.best.X, d, "optimal", m.best.converged, m.best.message,
+                               m.start_names, m.final_costs, m.spread))
+    return DesignComparison(
+        rows=tuple(rows), results=tuple(results), mean_abs_u=np.array([r.mean_abs_u for r in results]),
+        C11=np.array([r.C11 for r in results]), q_min=q_min, q_max=q_max, n_spring=int(n_spring), lam_nonlinear=lam,
+        n_t=int(n_t), T=float(T),
+    )
+
+
+@dataclass(frozen=True)
+class LambdaSweep:
+    """Fig. 6: lambdas (L,) [s rad⁴] tried for spring ``joint``; q_profile (P,) [rad]; w_profile (L, P) [N m];
+    stiffness_profile (L, P) [N m/rad]; C11 (L,) actuator cost on the fixed trajectory [N² m² s];
+    curvature (L,) mean squared curvature (1/(N Δq))∫(w'')² dq of (47) [N² m² rad⁻⁴]."""
+
+    joint: int
+    lambdas: np.ndarray
+    q_profile: np.ndarray
+    w_profile: np.ndarray
+    stiffness_profile: np.ndarray
+    C11: np.ndarray
+    curvature: np.ndarray
+
+
+def lambda_sweep(cost: TrajectoryCost, X: np.ndarray, lambdas, joint: int = 0,
+                 n_points: int = TRAJ_PROFILE_POINTS) -> LambdaSweep:
+    """Spring ``joint``'s optimal profile on the fixed trajectory X for each λ_joint (Fig. 6).
+
+    ``cost`` must be a nonlinear design; its other λ_i are kept.  The trajectory is not re-optimised.
+    """
+    sp = cost.springs
+    if sp is None or sp.kind != "nonlinear":
+        raise ValueError("the λ sweep needs a nonlinear spring design")
+    base = cost.evaluate(X, gradient=False)
+    sg = cost.spring_grid
+    terms = sc.spring_cost_terms(base.q, base.u0, base.weights, sg)
+    lam0 = np.zeros(cost.n) if sp.lam is None else np.asarray(sp.lam, float)
+    qg = np.linspace(sg.q_min[joint], sg.q_max[joint], n_points)
+    Q = np.zeros((n_points, cost.n))
+    Q[:, joint] = qg
+    for i in range(cost.n):
+        if i != joint:
+            Q[:, i] = sg.q_min[i]
+    W, Kp, C11, curv = [], [], [], []
+    xg, wg = np.polynomial.legendre.leggauss(8)
+    for lam_j in np.asarray(lambdas, float):
+        lam = lam0.copy()
+        lam[joint] = lam_j
+        des = sc.optimal_springs(terms, lam)
+        W.append(sc.spring_torque(des.Y, Q, sg, 0)[:, joint])
+        Kp.append(-sc.spring_torque(des.Y, Q, sg, 1)[:, joint])
+        C11.append(des.C_actuator)
+        # (47) by Gauss quadrature on every spring interval (w'' is linear there)
+        nodes = sg.nodes(joint)
+        qq = (nodes[:-1, None] + 0.5 * sg.dq[joint] * (xg[None, :] + 1)).ravel()
+        ww = np.tile(0.5 * sg.dq[joint] * wg, sg.n_intervals)
+        QQ = np.tile(sg.q_min, (qq.size, 1))
+        QQ[:, joint] = qq
+        d2 = sc.spring_torque(des.Y, QQ, sg, 2)[:, joint]
+        curv.append(float(ww @ d2**2) / (sg.n_intervals * sg.dq[joint]))
+    return LambdaSweep(joint=joint, lambdas=np.asarray(lambdas, float), q_profile=qg, w_profile=np.array(W),
+                       stiffness_profile=np.array(Kp), C11=np.array(C11), curvature=np.array(curv))
+
+
+@dataclass(frozen=True)
+class ConstrainedSpring:
+    """Fig. 7: spring ``joint`` designed with -dw/dq >= k_min at ``points`` on the fixed trajectory X.
+
+    points (m,) [rad]; k_min (m,) [N m/rad]; stiffness_at_points (m,) achieved [N m/rad];
+    unconstrained_stiffness_at_points (m,) [N m/rad]; active (m,) bool (constraint holds with equality);
+    q_profile (P,), w_profile (P,), stiffness_profile (P,) of the constrained spring; w_unconstrained (P,);
+    C (60) constrained and C_unconstrained [N² m² s].
+    """
+
+    joint: int
+    points: np.ndarray
+    k_min: np.ndarray
+    stiffness_at_points: np.ndarray
+    unconstrained_stiffness_at_points: np.ndarray
+    active: np.ndarray
+    q_profile: np.ndarray
+    w_profile: np.ndarray
+    stiffness_profile: np.ndarray
+    w_unconstrained: np.ndarray
+    C: float
+    C_unconstrained: float
+
+
+def constrained_spring(cost: TrajectoryCost, X: np.ndarray, points, k_min, joint: int = 0,
+                       n_points: int = TRAJ_PROFILE_POINTS) -> ConstrainedSpring:
+    """Re-design spring ``joint`` of a nonlinear design with stiffness lower bounds (63) on the fixed X (Fig. 7)."""
+    sp = cost.springs
+    if sp is None or sp.kind != "nonlinear":
+        raise ValueError("stiffness constraints need a nonlinear spring design")
+    pts = np.atleast_1d(np.asarray(points, float))
+    kmin = np.broadcast_to(np.asarray(k_min, float), pts.shape).copy()
+    sp_pts = tuple(tuple(pts) if i == joint else () for i in range(cost.n))
+    sp_min = tuple(tuple(kmin) if i == joint else () for i in range(cost.n))
+    con_opts = SpringOptions(sp.q_min, sp.q_max, sp.n_intervals, "nonlinear", sp.lam, sp_pts, sp_min)
+    con_cost = TrajectoryCost(cost.robot, cost.grid, con_opts)
+    rc = con_cost.evaluate(X, gradient=False)
+    ru = cost.evaluate(X, gradient=False)
+    sg = cost.spring_grid
+    Qp = np.tile(sg.q_min, (pts.size, 1))
+    Qp[:, joint] = pts
+    k_c = -sc.spring_torque(rc.Y.ravel(), Qp, sg, 1)[:, joint]
+    k_u = -sc.spring_torque(ru.Y.ravel(), Qp, sg, 1)[:, joint]
+    qg, wg, kg = spring_profiles(con_cost, rc.Y, n_points)
+    _, wu, _ = spring_profiles(cost, ru.Y, n_points)
+    scale = max(1.0, float(np.max(np.abs(kmin))))
+    return ConstrainedSpring(
+        joint=joint, points=pts, k_min=kmin, stiffness_at_points=k_c, unconstrained_stiffness_at_points=k_u,
+        active=np.abs(k_c - kmin) <= 1e-6 * scale, q_profile=qg[joint], w_profile=wg[joint],
+        stiffness_profile=kg[joint], w_unconstrained=wu[joint], C=rc.C, C_unconstrained=ru.C,
+    )

@@ -1,0 +1,117 @@
+"""Outer SQP on C*(X) (Section 4.4), multi-start and the Table 2 / Fig. 6 / Fig. 7 drivers, at reduced resolution."""
+
+import numpy as np
+import pytest
+
+from pnsa_cli.trajectory.cost import TrajectoryCost
+from pnsa_cli.trajectory.designs import compare_designs, constrained_spring, lambda_sweep, spring_options
+from pnsa_cli.trajectory.hermite_traj import evaluate, parameterize, time_grid
+from pnsa_cli.trajectory.initial import initial_trajectory
+from pnsa_cli.trajectory.optimize import multistart, optimize_trajectory, range_constraints
+from pnsa_cli.trajectory.paper_example import fit_schmit_arm, schmit_robot, table1_windows
+
+
+@pytest.fixture(scope="module")
+def setup():
+    robot = schmit_robot(fit_schmit_arm().params)
+    W = table1_windows(robot)
+    g = time_grid(20.0, 20, 4)
+    return robot, W, g, parameterize(3, g, W), initial_trajectory(W, g)
+
+
+def test_sqp_lowers_cost_and_keeps_every_constraint(setup):
+    robot, W, g, par, X0 = setup
+    cost = TrajectoryCost(robot, g, spring_options("nonlinear", robot.q_lower, robot.q_upper, 6, 0.2))
+    opt = optimize_trajectory(cost, par, X0, robot.q_lower, robot.q_upper, maxiter=40)
+    assert opt.result.C < 0.8 * opt.C_start
+    # windows: end effector on the waypoints, at rest
+    for w in W:
+        q, qd, _ = evaluate(opt.X, 3, g, np.linspace(w.t1, w.t2, 3))
+        assert q == pytest.approx(np.tile(w.q_bar, (3, 1)), abs=1e-12)
+        assert np.abs(qd).max() < 1e-12
+    A, b = range_constraints(par, robot.q_lower, robot.q_upper)
+    assert np.min(A @ par.z_of(opt.X) + b) > -1e-8
+
+
+@pytest.fixture(scope="module")
+def opt_none(setup):
+    robot, W, g, par, X0 = setup
+    cost = TrajectoryCost(robot, g, None)
+    return cost, optimize_trajectory(cost, par, X0, robot.q_lower, robot.q_upper, gradient="exact")
+
+
+@pytest.mark.slow
+def test_exact_and_fd_gradients_reach_the_same_optimum(setup, opt_none):
+    robot, W, g, par, X0 = setup
+    _, ex = opt_none
+    fd = optimize_trajectory(TrajectoryCost(robot, g, None), par, X0, robot.q_lower, robot.q_upper, gradient="fd")
+    assert ex.converged
+    assert fd.result.C == pytest.approx(ex.result.C, rel=1e-3)
+    assert fd.n_fev > 10 * ex.n_fev  # FD spends one cost evaluation per free parameter per gradient
+
+
+def test_stationarity_at_the_optimum(setup, opt_none):
+    # at an interior SLSQP optimum the projected gradient E^T dC*/dX is small relative to its start value
+    robot, W, g, par, X0 = setup
+    cost, opt = opt_none
+    assert opt.converged
+    g0 = np.linalg.norm(par.E.T @ cost.evaluate(X0).grad)
+    A, b = range_constraints(par, robot.q_lower, robot.q_upper)
+    if np.min(A @ par.z_of(opt.X) + b) > 1e-6:  # no range constraint active
+        assert np.linalg.norm(par.E.T @ opt.result.grad) < 1e-3 * g0
+
+
+def test_multistart_keeps_the_best_and_reports_spread(setup):
+    robot, W, g, par, X0 = setup
+    rng = (robot.q_lower, robot.q_upper)
+    costs = {d: TrajectoryCost(robot, g, spring_options(d, *rng, 4, 0.2)) for d in ("none", "linear")}
+    ms = multistart(costs, par, X0, {d: rng for d in costs}, maxiter=15)
+    for d, m in ms.items():
+        assert m.best.result.C == pytest.approx(m.final_costs.min())
+        assert m.spread == pytest.approx(m.final_costs.max() - m.final_costs.min())
+        assert m.start_names[0] == "initial" and len(m.final_costs) == 2
+
+
+def test_compare_designs_orders_as_table2(setup):
+    # Table 2's qualitative content: springs help, nonlinear beats linear, co-optimising helps each design
+    robot, W, *_ = setup
+    calls = []
+    res = compare_designs(robot, W, 20.0, robot.q_lower, robot.q_upper, n_t=20, n_spring=4, maxiter=25,
+                          progress=lambda a, b: calls.append((a, b)))
+    C = {row: c for row, c in zip(res.rows, res.C11)}
+    for traj in ("initial", "optimal"):
+        assert C[traj, "nonlinear"] < C[traj, "linear"] < C[traj, "none"]
+    for d in ("none", "linear", "nonlinear"):
+        assert C["optimal", d] < C["initial", d]
+    assert res.get("initial", "none").mean_abs_u == pytest.approx([0.139, 5.16, 1.58], rel=1e-3)
+    assert calls[-1] == (9, 9)
+    r = res.get("optimal", "nonlinear")
+    assert r.q_profile.shape == r.w_profile.shape == r.stiffness_profile.shape
+    assert r.u == pytest.approx(r.u0 - r.w)
+
+
+def test_lambda_sweep_makes_spring_more_linear(setup):
+    robot, W, g, par, X0 = setup
+    cost = TrajectoryCost(robot, g, spring_options("nonlinear", robot.q_lower, robot.q_upper, 6, 0.2))
+    sw = lambda_sweep(cost, X0, [0.02, 0.2, 2.0, 20.0], joint=0)
+    # (48): a larger λ_1 trades actuator cost for lower mean squared curvature (47)
+    assert np.all(np.diff(sw.curvature) < 0)
+    assert np.all(np.diff(sw.C11) > 0)
+    # λ = 0.2 entry equals the design's own spring 1
+    base = cost.evaluate(X0, False)
+    from pnsa_cli.springs import cost as sc
+    Q = np.tile(cost.spring_grid.q_min, (sw.q_profile.size, 1))
+    Q[:, 0] = sw.q_profile
+    assert sw.w_profile[1] == pytest.approx(sc.spring_torque(base.Y.ravel(), Q, cost.spring_grid)[:, 0], abs=1e-10)
+
+
+def test_fig7_constraint_holds_at_p1_to_p4(setup):
+    robot, W, g, par, X0 = setup
+    cost = TrajectoryCost(robot, g, spring_options("nonlinear", robot.q_lower, robot.q_upper, 6, 0.2))
+    pts = [w.q_bar[0] for w in W[:4]]
+    cs = constrained_spring(cost, X0, pts, 0.05)
+    assert np.all(cs.stiffness_at_points >= 0.05 - 1e-9)
+    # where the unconstrained spring already satisfies the bound the constraint may be inactive;
+    # where it violates it the constraint must be active, and constraining can only cost more
+    assert np.all(cs.active[cs.unconstrained_stiffness_at_points < 0.05])
+    assert cs.C >= cs.C_unconstrained - 1e-12
