@@ -1,0 +1,340 @@
+"""Knee joint driven by a PNSA torque map: the stance (stabilisation) and swing tasks of Section V.
+
+Braun, Chalvet & Dahiya 2018, Section V (Figs. 7 and 8). The paper gives neither loads, inertias nor
+slider speeds; they are inputs (`StanceParams`, `SwingParams`) with defaults stated below. The joint
+obeys J q'' + b q' = f_a(q, q_m(t)) + tau_load(q) with the slider following a prescribed smooth profile
+(`SliderProfile`, quintic C2 ramps): the ball-screw position loop is assumed much faster than the joint.
+
+Stance (V-A, inverted pendulum): a mass m at distance l above the joint, gravity torque m g l sin q
+(destabilising), plus a constant moment M_ext from the pulley weight. Net static moment
+M = m g l sin q + M_ext; the stiffness estimate of the paper is M / q (valid for |q| << 1, footnote 5).
+Defaults (m = 3 kg, l = 0.5 m, M_ext = 2 Nm, J = m l^2, b = 2.5 N m s/rad) are chosen for the prototype
+closed-form map f_I + f_II of (22), (26) (k_a(0, 0.58) = 38 Nm/rad, k_a(0, 0.78) = 140 Nm/rad): the
+joint sits at ~0.016 rad at q_m = 0.78 and ~0.085 rad at q_m = 0.58.
+
+Swing (V-B), the simplest model: the thigh is held fixed by the hip spring at an angle phi_t forward of
+the downward vertical; the shank (with foot) is a pendulum of mass m, COM distance l below the knee and
+inertia J about the knee. Knee flexion q rotates the shank backwards, so the shank's angle from the
+downward vertical is phi_t - q and gravity gives tau = m g l sin(phi_t - q): it flexes the knee while
+the shank points forward (the symmetry-breaking 'imperfection' of Section III) and resists flexion past
+q = phi_t. Defaults: a light shank m = 0.3 kg, l = 0.15 m, J = (4/3) m l^2 (uniform rod of length 2 l),
+phi_t = 0.3 rad, b = 0.1 N m s/rad, slider 0.78 -> 0 -> 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from pnsa_cli import tolerances as tol
+from pnsa_cli.errors import NumericsError
+from pnsa_cli.dynamics.models import TorqueMap, map_exit_event, require_inside, torque_map_rhs
+from pnsa_cli.dynamics.power import DRIVE_EFFICIENCY, electrical_power, slider_power
+from pnsa_cli.dynamics.step import integrate, stable_equilibrium
+
+G = 9.81  # gravitational acceleration [m/s^2]
+
+
+# ----------------------------------------------------------------------------- slider profile
+def _smoothstep(tau):
+    """Quintic 10 t^3 - 15 t^4 + 6 t^5 and its derivative: zero velocity and acceleration at both ends."""
+    tau = np.clip(tau, 0.0, 1.0)
+    return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2), 30.0 * tau**2 * (1.0 - tau) ** 2
+
+
+@dataclass(frozen=True)
+class SliderProfile:
+    """Slider position q_m(t): hold levels[0] for holds[0] s, ramp to levels[1] in ramps[0] s, hold, ...
+
+    levels (dimensionless), holds [s] (one per level), ramps [s] (one per transition), C2 quintic ramps.
+    """
+
+    levels: tuple[float, ...]
+    holds: tuple[float, ...]
+    ramps: tuple[float, ...]
+
+    def __post_init__(self):
+        if len(self.levels) < 1 or len(self.holds) != len(self.levels) or len(self.ramps) != len(self.levels) - 1:
+            raise ValueError("SliderProfile needs len(holds) == len(levels) and len(ramps) == len(levels) - 1")
+        if any(h < 0.0 for h in self.holds) or any(r <= 0.0 for r in self.ramps):
+            raise ValueError("holds must be >= 0 s and ramps > 0 s")
+
+    def breakpoints(self) -> np.ndarray:
+        """Times [s] at which a hold or a ramp starts or ends, from 0 to the total duration."""
+        t = [0.0]
+        for i, h in enumerate(self.holds):
+            t.append(t[-1] + h)
+            if i < len(self.ramps):
+                t.append(t[-1] + self.ramps[i])
+        return np.array(t)
+
+    @property
+    def duration(self) -> float:
+        return float(self.breakpoints()[-1])
+
+    def _eval(self, t):
+        t = np.asarray(t, float)
+        pos = np.full(t.shape, float(self.levels[0]))
+        vel = np.zeros(t.shape)
+        start = 0.0
+        for i, r in enumerate(self.ramps):
+            start += self.holds[i]
+            s, ds = _smoothstep((t - start) / r)
+            dl = self.levels[i + 1] - self.levels[i]
+            pos = pos + dl * s
+            vel = vel + dl * ds / r * ((t >= start) & (t <= start + r))
+            start += r
+        return pos, vel
+
+    def position(self, t):
+        """q_m(t) (dimensionless)."""
+        return self._eval(t)[0]
+
+    def velocity(self, t):
+        """dq_m/dt [1/s]."""
+        return self._eval(t)[1]
+
+
+# ----------------------------------------------------------------------------- task parameters
+@dataclass(frozen=True)
+class StanceParams:
+    """Stance (stabilisation) task: inverted pendulum m [kg] at l [m], extra moment M_ext [Nm].
+
+    J [kg m^2] output inertia (None: m l^2), b [N m s/rad] damping, L0 [m] leaf length (slider speed
+    L0 dq_m/dt), efficiency of the drive (C.8), profile of the slider (0.58 -> 0.78 -> 0.58).
+    """
+
+    m: float = 3.0
+    l: float = 0.5
+    M_ext: float = 2.0
+    J: float | None = None
+    b: float = 2.5
+    L0: float = 0.077
+    efficiency: float = DRIVE_EFFICIENCY
+    profile: SliderProfile = field(
+        default_factory=lambda: SliderProfile(levels=(0.58, 0.78, 0.58), holds=(1.0, 2.0, 2.0), ramps=(2.0, 2.0))
+    )
+
+    @property
+    def inertia(self) -> float:
+        return self.m * self.l**2 if self.J is None else self.J
+
+    def load(self, q):
+        """External moment on the joint [Nm]: gravity m g l sin q (destabilising) + M_ext."""
+        return self.m * G * self.l * np.sin(q) + self.M_ext
+
+
+@dataclass(frozen=True)
+class SwingParams:
+    """Swing task: shank pendulum m [kg], COM l [m] below the knee, thigh fixed at phi_t [rad] forward.
+
+    J [kg m^2] shank inertia about the knee (None: (4/3) m l^2), b [N m s/rad], L0 [m], efficiency,
+    profile of the slider (0.78 -> 0 -> 1).
+    """
+
+    m: float = 0.3
+    l: float = 0.15
+    thigh_angle: float = 0.3
+    J: float | None = None
+    b: float = 0.1
+    L0: float = 0.077
+    efficiency: float = DRIVE_EFFICIENCY
+    profile: SliderProfile = field(
+        default_factory=lambda: SliderProfile(levels=(0.78, 0.0, 1.0), holds=(0.3, 0.4, 0.5), ramps=(0.6, 0.8))
+    )
+
+    @property
+    def inertia(self) -> float:
+        return 4.0 / 3.0 * self.m * self.l**2 if self.J is None else self.J
+
+    def load(self, q):
+        """Gravity moment on the knee [Nm]: m g l sin(phi_t - q) (flexes the knee while the shank points forward)."""
+        return self.m * G * self.l * np.sin(self.thigh_angle - q)
+
+
+# ----------------------------------------------------------------------------- results
+@dataclass(frozen=True)
+class TaskResult:
+    """Time series of one knee task (SI, angles in rad).
+
+    task: "stance" | "swing". torque: actuator torque f_a [Nm]; load_moment: tau_load(q) [Nm];
+    stiffness_estimate: M / q [Nm/rad] with M = load_moment (stance) and stiffness_valid where |q| is
+    large enough; actuator_stiffness: k_a(q, q_m) of the map [Nm/rad]; motor_force F_m [N];
+    power_mechanical = F_m L0 dq_m/dt [W]; power_electrical through the drive efficiency [W].
+    """
+
+    task: str
+    t: np.ndarray
+    q_m: np.ndarray
+    q_m_dot: np.ndarray
+    q: np.ndarray
+    q_dot: np.ndarray
+    torque: np.ndarray
+    load_moment: np.ndarray
+    stiffness_estimate: np.ndarray
+    stiffness_valid: np.ndarray
+    actuator_stiffness: np.ndarray
+    motor_force: np.ndarray
+    power_mechanical: np.ndarray
+    power_electrical: np.ndarray
+
+
+@dataclass(frozen=True)
+class SwingResult:
+    """Swing task series plus its mode-switch numbers.
+
+    max_flexion [rad]. q_m_leave: slider position when the knee first flexes past
+    DYN_SWING_LEAVE_ANGLE (going down); q_m_return: slider position when it first comes back below it
+    afterwards (going up); hysteresis = q_m_return - q_m_leave. left_origin/returned flag whether these happened
+    (the q_m values are NaN where the flag is False).
+    """
+
+    series: TaskResult
+    max_flexion: float
+    q_m_leave: float
+    q_m_return: float
+    hysteresis: float
+    left_origin: bool
+    returned: bool
+
+
+# ----------------------------------------------------------------------------- simulation
+def _simulate(
+    task: str,
+    tmap: TorqueMap,
+    J: float,
+    b: float,
+    load: Callable,
+    profile: SliderProfile,
+    L0: float,
+    efficiency: float,
+    q0: float,
+    n: int,
+    progress,
+    method: str,
+    extra_events=(),
+):
+    t_eval = np.linspace(0.0, profile.duration, n)
+    rhs = torque_map_rhs(tmap, J, b, lambda t: float(profile.position(t)), load=lambda q: float(load(q)))
+    exit_event = map_exit_event(tmap, lambda t, x: float(profile.position(t)))
+    bps = profile.breakpoints()
+    x = np.array([q0, 0.0])
+    ts, ys, ev_t, ev_y = [], [], [[] for _ in extra_events], [[] for _ in extra_events]
+    segments = [(a, c) for a, c in zip(bps[:-1], bps[1:]) if c > a]
+    for k, (a, c) in enumerate(segments):
+        inside = t_eval[(t_eval > a) & (t_eval < c)]
+        seg_t = np.concatenate(([a], inside, [c]))
+        sol = integrate(rhs, x, seg_t, f"the {task} task (t in [{a:.3g}, {c:.3g}] s)", events=[exit_event, *extra_events], method=method)
+        if sol.status == 1 and sol.t_events[0].size:
+            te = float(sol.t_events[0][0])
+            raise NumericsError(
+                f"the knee left the torque map's grid (q in {tmap.q_range}, q_m in {tmap.q_m_range}) "
+                f"at t = {te:.4g} s, q = {sol.y_events[0][0][0]:.4g} rad of the {task} task"
+            )
+        for j in range(len(extra_events)):
+            ev_t[j].extend(sol.t_events[1 + j])
+            ev_y[j].extend(sol.y_events[1 + j])
+        keep = slice(0 if k == 0 else 1, None)
+        ts.append(sol.t[keep])
+        ys.append(sol.y[:, keep])
+        x = sol.y[:, -1]
+        if progress is not None:
+            progress(k + 1, len(segments))
+    t = np.concatenate(ts)
+    y = np.concatenate(ys, axis=1)
+    q, qd = y
+    qm = profile.position(t)
+    qmd = profile.velocity(t)
+    tau = tmap.torque(q, qm)
+    M = load(q)
+    valid = np.abs(q) > tol.DYN_STIFFNESS_MIN_ANGLE
+    k_est = np.where(valid, M / np.where(valid, q, 1.0), np.nan)
+    F_m = tmap.motor_force(q, qm)
+    P = slider_power(F_m, qmd, L0)
+    result = TaskResult(
+        task, t, qm, qmd, q, qd, tau, M, k_est, valid, tmap.stiffness(q, qm), F_m, P, electrical_power(P, efficiency)
+    )
+    return result, ev_t, ev_y
+
+
+def _initial_posture(tmap: TorqueMap, load: Callable, q_m0: float, q_near: float, task: str) -> float:
+    require_inside(tmap, q_near, q_m0, f"the start of the {task} task")
+    q_lo, q_hi = tmap.q_range
+    q0, found = stable_equilibrium(lambda s: tmap.torque(s, np.full_like(s, q_m0)) + load(s), q_lo, q_hi, q_near)
+    if not found:
+        raise NumericsError(
+            f"no stable static posture of the {task} load at the initial slider position q_m = {q_m0:.3g} "
+            "(load stiffness exceeds the actuator's within the map)"
+        )
+    return q0
+
+
+def simulate_stance(
+    tmap: TorqueMap,
+    params: StanceParams = StanceParams(),
+    n: int = tol.DYN_N_SAMPLES,
+    progress: Callable[[int, int], None] | None = None,
+    method: str = "DOP853",
+) -> TaskResult:
+    """Stance (stabilisation) task of Section V-A on a torque map, starting at rest in static equilibrium.
+
+    Returns the `TaskResult` with the paper's stiffness estimate M / q (Fig. 7(c) analogue).
+    Raises NumericsError when no stable posture exists at the start or the joint leaves the map.
+    """
+    q_m0 = float(params.profile.position(0.0))
+    q0 = _initial_posture(tmap, params.load, q_m0, 0.0, "stance")
+    res, _, _ = _simulate(
+        "stance", tmap, params.inertia, params.b, params.load, params.profile, params.L0, params.efficiency, q0, n, progress, method
+    )
+    return res
+
+
+def simulate_swing(
+    tmap: TorqueMap,
+    params: SwingParams = SwingParams(),
+    n: int = tol.DYN_N_SAMPLES,
+    progress: Callable[[int, int], None] | None = None,
+    method: str = "DOP853",
+    leave_angle: float = tol.DYN_SWING_LEAVE_ANGLE,
+) -> SwingResult:
+    """Swing task of Section V-B on a torque map (Fig. 8 analogue): flexion through the bifurcation and back.
+
+    The knee starts at rest in its static posture at the first slider level. Mode-switch hysteresis is
+    measured with the flexion threshold leave_angle [rad] (see `SwingResult`).
+    """
+    q_m0 = float(params.profile.position(0.0))
+    q0 = _initial_posture(tmap, params.load, q_m0, 0.0, "swing")
+    if q0 >= leave_angle:
+        raise ValueError(f"the knee starts flexed ({q0:.3g} rad >= leave_angle); raise q_m at the start or the threshold")
+
+    def crossing(t, x):
+        return x[0] - leave_angle
+
+    res, ev_t, _ = _simulate(
+        "swing",
+        tmap,
+        params.inertia,
+        params.b,
+        params.load,
+        params.profile,
+        params.L0,
+        params.efficiency,
+        q0,
+        n,
+        progress,
+        method,
+        extra_events=(crossing,),
+    )
+    times = np.sort(np.asarray(ev_t[0], float))
+    # crossings alternate up/down starting from below the threshold
+    ups = times[0::2]
+    downs = times[1::2]
+    left = ups.size > 0
+    returned = left and downs.size > 0
+    q_m_leave = float(params.profile.position(ups[0])) if left else float("nan")
+    # first return below the threshold after leaving (later crossings are ringing about the origin)
+    q_m_return = float(params.profile.position(downs[0])) if returned else float("nan")
+    hyst = q_m_return - q_m_leave if returned else float("nan")
+    return SwingResult(res, float(np.max(res.q)), q_m_leave, q_m_return, hyst, bool(left), bool(returned))

@@ -1,0 +1,117 @@
+"""Knee tasks of Section V on torque maps: slider profile, stance, swing, energy conservation."""
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from pnsa_cli import tolerances as tol
+from pnsa_cli.dynamics.knee import SliderProfile, StanceParams, SwingParams, simulate_stance, simulate_swing
+from pnsa_cli.dynamics.models import torque_map_rhs
+from pnsa_cli.dynamics.step import integrate, stable_equilibrium
+from pnsa_cli.errors import NumericsError
+from pnsa_cli.mechanisms.closed_form import k_a0, k_a3
+
+from .conftest import CAM, LEAF, closed_form_torque
+
+
+def test_slider_profile_levels_and_velocity():
+    p = SliderProfile(levels=(0.58, 0.78, 0.58), holds=(1.0, 2.0, 1.0), ramps=(2.0, 1.5))
+    bp = p.breakpoints()
+    assert bp == pytest.approx([0, 1, 3, 5, 6.5, 7.5])
+    assert p.position(bp) == pytest.approx([0.58, 0.58, 0.78, 0.78, 0.58, 0.58], abs=1e-15)
+    # velocity is the derivative of position (central differences, O(h^2) = 1e-10)
+    t = np.linspace(0.01, 7.49, 301)
+    h = 1e-5
+    fd = (p.position(t + h) - p.position(t - h)) / (2 * h)
+    assert np.max(np.abs(fd - p.velocity(t))) < 1e-8
+    # zero slider velocity at the ends of every ramp (C1; the quintic is C2)
+    assert np.all(np.abs(p.velocity(bp)) < 1e-15)
+    # peak speed of a quintic ramp: 15/8 * dl / T
+    assert p.velocity(2.0) == pytest.approx(15 / 8 * 0.2 / 2.0, rel=1e-12)
+    with pytest.raises(ValueError):
+        SliderProfile(levels=(0.1, 0.2), holds=(1.0,), ramps=(1.0,))
+
+
+def test_energy_conserved_without_damping_at_fixed_slider(closed_form_map):
+    # beta = 0 and fixed q_m: 1/2 J q'^2 + V(q) is a first integral (V from integrating the map)
+    J, qm = 0.02, 0.7
+    rhs = torque_map_rhs(closed_form_map, J, 0.0, lambda t: qm)
+    t = np.linspace(0.0, 2.0, 201)
+    sol = integrate(rhs, [0.3, 0.0], t, "energy test", rtol=tol.DYN_ENERGY_RTOL, atol=tol.DYN_ENERGY_ATOL)
+    q, qd = sol.y
+    E = 0.5 * J * qd**2 + closed_form_map.potential(q, qm)
+    assert np.ptp(E) / abs(E[0]) < 1e-8  # measured ~1e-11 over ~25 oscillations
+
+
+def _static(tmap, load, qm, near):
+    q, ok = stable_equilibrium(lambda s: tmap.torque(s, np.full_like(s, qm)) + load(s), *tmap.q_range, near)
+    assert ok
+    return q
+
+
+def test_stance_defaults_on_prototype_closed_form(closed_form_map):
+    p = StanceParams()
+    r = simulate_stance(closed_form_map, p, n=321)
+    # starts at rest in static equilibrium
+    assert abs(closed_form_map.torque(r.q[0], 0.58) + p.load(r.q[0])) < 1e-9
+    # end of the high-stiffness hold (t = 5 s): settled on the static posture at q_m = 0.78
+    i = np.argmin(np.abs(r.t - 5.0))
+    assert r.q_m[i] == pytest.approx(0.78, abs=1e-12)
+    q78 = _static(closed_form_map, p.load, 0.78, 0.0)
+    assert abs(r.q[i] - q78) < 2e-4
+    # defaults as documented: near the origin at 0.78, visibly deflected at 0.58
+    assert 0.01 < r.q[i] < 0.02 and 0.08 < r.q[0] < 0.1
+    # the paper's estimate M/q equals -f_a/q at a static posture, i.e. k_a(0, q_m) - k_a3 q^2 for the
+    # cubic law (22)+(26) (map interpolation error ~1e-6 relative)
+    k_static = p.load(q78) / q78
+    assert k_static == pytest.approx(k_a0(0.78, LEAF, CAM) - k_a3(0.78, LEAF, CAM) * q78**2, rel=1e-5)
+    # the simulated estimate still carries the 1.2e-5 rad settling residue: 0.07 % of 139 Nm/rad
+    assert r.stiffness_estimate[i] == pytest.approx(k_static, rel=2e-3)
+    assert r.stiffness_estimate[0] == pytest.approx(-closed_form_torque(r.q[0], 0.58) / r.q[0], rel=1e-6)
+    assert r.stiffness_valid.all()
+    # returns to the deflected posture at the end
+    assert abs(r.q[-1] - r.q[0]) < 2e-3
+    # power: zero while the slider holds; F_m L0 q_m' elsewhere
+    hold = np.abs(r.q_m_dot) == 0.0
+    assert np.all(r.power_mechanical[hold] == 0.0)
+    assert np.allclose(r.power_mechanical, r.motor_force * 0.077 * r.q_m_dot, rtol=0, atol=1e-15)
+
+
+def test_stance_impossible_load_raises(closed_form_map):
+    # gravity stiffness m g l = 49 Nm/rad above k_a(0, 0.58) = 38 Nm/rad: no stable posture
+    with pytest.raises(NumericsError, match="no stable static posture"):
+        simulate_stance(closed_form_map, StanceParams(m=10.0), n=51)
+
+
+def test_swing_on_softening_map_flexes_and_returns_with_hysteresis(minimal_map):
+    p = SwingParams()
+    s = simulate_swing(minimal_map, p, n=401)
+    r = s.series
+    assert s.left_origin and s.returned
+    # at the q_m = 0 hold the knee flexes toward the static posture there (~60 deg, Fig. 8(b))
+    q0 = _static(minimal_map, p.load, 0.0, 1.0)
+    assert 0.95 * q0 < s.max_flexion < 1.15 * q0
+    # mode-switch hysteresis: the quasi-static slider position at which the static posture crosses the
+    # threshold lies between the (lagging) dynamic leave and return positions
+    qm_static = brentq(lambda m: _static(minimal_map, p.load, m, 0.5) - tol.DYN_SWING_LEAVE_ANGLE, 0.3, 0.78)
+    assert s.q_m_leave < qm_static < s.q_m_return
+    assert s.hysteresis == pytest.approx(s.q_m_return - s.q_m_leave)
+    # back near the origin at the stiff end (q_m = 1)
+    assert abs(r.q[-1]) < tol.DYN_SWING_LEAVE_ANGLE
+    # crossing positions are consistent with the stored series
+    j = np.argmax(r.q > tol.DYN_SWING_LEAVE_ANGLE)
+    assert r.q_m[j] <= s.q_m_leave + 1e-2
+
+
+def test_swing_on_prototype_cubic_map_leaves_the_map():
+    # the prototype's cubic closed form f_I + f_II hardens outward below q_m0 = 0.063 (k_I3 + k_II3 =
+    # +3.45 Nm/rad^3 > 0 at q_m = 0): no nontrivial equilibrium, so the knee must run off the map and the
+    # task must say so instead of returning numbers
+    from pnsa_cli.dynamics.models import TorqueMap
+
+    q = np.linspace(-1.0, 1.5, 51)
+    qm = np.linspace(0.0, 0.95, 39)
+    m = TorqueMap.from_function(closed_form_torque, q, qm)
+    p = SwingParams(m=0.05, profile=SliderProfile(levels=(0.78, 0.0, 0.9), holds=(0.1, 2.0, 0.1), ramps=(0.5, 0.5)))
+    with pytest.raises(NumericsError, match="left the torque map"):
+        simulate_swing(m, p, n=101)

@@ -1,0 +1,53 @@
+"""Slider power P = F_m L0 dq_m/dt, drive efficiency (C.8) and the stage metrics."""
+
+import numpy as np
+import pytest
+from scipy.integrate import trapezoid
+
+from pnsa_cli.dynamics.knee import SliderProfile, SwingParams, simulate_stance, simulate_swing
+from pnsa_cli.dynamics.models import TorqueMap
+from pnsa_cli.dynamics.power import DRIVE_EFFICIENCY, electrical_power, knee_metrics, slider_power
+from pnsa_cli.dynamics.sea_stability import sea_stability_table
+
+
+def test_efficiency_is_c8():
+    assert DRIVE_EFFICIENCY == pytest.approx(0.9 * 0.9)  # C.8: 90 % motor x 90 % ball screw
+
+
+def test_slider_work_equals_force_times_stroke():
+    # constant F_m over one quintic ramp: int P dt = F_m L0 (q_m1 - q_m0), independent of the profile
+    prof = SliderProfile(levels=(0.2, 0.9), holds=(0.0, 0.0), ramps=(1.3,))
+    t = np.linspace(0.0, 1.3, 20001)
+    P = slider_power(12.0, prof.velocity(t), 0.077)
+    assert trapezoid(P, t) == pytest.approx(12.0 * 0.077 * 0.7, rel=1e-8)
+    with pytest.raises(ValueError):
+        slider_power(1.0, 1.0, 0.0)
+
+
+def test_electrical_power_motoring_and_braking():
+    P = np.array([8.1, 0.0, -10.0])
+    assert electrical_power(P) == pytest.approx([10.0, 0.0, -8.1])
+    assert electrical_power(P, regenerative=False) == pytest.approx([10.0, 0.0, 0.0])
+    with pytest.raises(ValueError):
+        electrical_power(P, efficiency=1.5)
+
+
+def test_metrics_and_power_of_both_tasks(closed_form_map, minimal_map):
+    stance = simulate_stance(closed_form_map, n=161)
+    swing = simulate_swing(minimal_map, n=161).series
+    table = sea_stability_table((5.0,), (2.0,), (10.0,))
+    m = knee_metrics(stance, swing, table)
+    assert m.swing_max_flexion == pytest.approx(swing.q.max())
+    assert m.stance_max_deflection == pytest.approx(np.abs(stance.q).max())
+    assert m.stance_peak_power == pytest.approx(np.abs(stance.power_electrical).max())
+    assert m.sea_bound_max_rel_error_free < 1e-9 and m.sea_bound_max_rel_error_contact < 1e-9
+    # the swing map carries F_m = 30 q^2 N: power only while the slider moves and the knee is flexed
+    assert m.swing_peak_power > 0.0
+    assert np.all(swing.power_electrical[swing.q_m_dot == 0.0] == 0.0)
+    assert np.allclose(swing.power_electrical[swing.power_mechanical > 0], swing.power_mechanical[swing.power_mechanical > 0] / 0.81)
+
+
+def test_no_motor_force_grid_means_zero_power(minimal_map):
+    bare = TorqueMap(minimal_map.q, minimal_map.q_m, minimal_map.torque(*np.meshgrid(minimal_map.q, minimal_map.q_m, indexing="ij")))
+    s = simulate_swing(bare, SwingParams(), n=81).series
+    assert np.all(s.motor_force == 0.0) and np.all(s.power_electrical == 0.0)
