@@ -8,9 +8,9 @@ cad.py       - DXF document and SVG text of an outline (in memory)
 
 from pnsa_cli.spool.forward import ForwardResult, forward_design, forward_spool
 from pnsa_cli.spool.pair import PairCheck, PairDesign, check_pair, shift_constant, synthesize_pair
-from pnsa_cli.spool.synthesis import LinearSpring, SpoolDesign, stiffness_for_max_radius, synthesize_spool
+from pnsa_cli.spool.synthesis import LinearSpring, SpoolDesign, spring_for_max_radius, synthesize_spool
 
 __all__ = [
     "ForwardResult", "LinearSpring", "PairCheck", "PairDesign", "SpoolDesign", "check_pair", "forward_design",
-    "forward_spool", "shift_constant", "stiffness_for_max_radius", "synthesize_pair", "synthesize_spool",
+    "forward_spool", "shift_constant", "spring_for_max_radius", "synthesize_pair", "synthesize_spool",
 ]

@@ -344,41 +344,57 @@ def synthesize_spool(
     )
 
 
-def stiffness_for_max_radius(
+def spring_for_max_radius(
     phi: np.ndarray,
     tau: np.ndarray,
-    F_0: float,
     d: float,
     r_target: float,
     *,
     joint: str,
+    F_0: float | None = None,
+    x_0: float | None = None,
     gear: float = 1.0,
     n_points: int = SPOOL_DEFAULT_N_PHI,
-) -> float:
-    """Spring stiffness k_s [N/m] whose spool outline has the largest radius r_target [m].
+) -> LinearSpring:
+    """The linear spring whose spool outline for tau(phi) has the largest radius r_target [m].
 
-    With F_0 [N] and the anchor distance d [m] fixed, a stiffer spring raises F (S3) and shrinks the
-    moment arm r = tau/F (S4), which is how ref. [36] scales one torque profile from 93 mm down to
-    19 mm spools. At phi_min the arm is tau(phi_min)/F_0 whatever k_s, so targets near or below that
-    are out of reach. The returned k_s gives the requested size; the outline checks run only when
-    the spool is synthesised with it. Raises NumericsError if no k_s in the scanned range fits.
+    The stiffness k_s is chosen; give exactly one of
+      F_0 : a fixed preload [N]. A stiffer spring raises F (S3) and shrinks r = tau/F (S4), but at
+            phi_min the arm is tau(phi_min)/F_0 whatever k_s, so the reachable sizes are bounded below
+            and very stiff springs make a cusp (S7);
+      x_0 : a fixed pre-extension [m], F_0 = k_s x_0 (one spring type, more or less stiff). Then every
+            arm shrinks like 1/k_s for stiff springs, so any size is reachable - this is how ref. [36]
+            can make one profile's spool anywhere from 93 mm down to 19 mm.
+    d is the anchor distance [m]. The outline checks run only when the spool is synthesised with the
+    returned spring. Raises NumericsError if no stiffness in the scanned range fits.
     """
+    if (F_0 is None) == (x_0 is None):
+        raise ValueError("give exactly one of the preload F_0 or the pre-extension x_0")
     if not (np.isfinite(r_target) and 0.0 < r_target < d):
         raise ValueError(f"target max radius must lie in (0, d = {d}) m, got {r_target}")
-    if not F_0 > 0.0:
+    if F_0 is not None and not F_0 > 0.0:
         raise ValueError(f"preload F_0 must be > 0 N to size a spool, got {F_0}")
+    if x_0 is not None and not x_0 > 0.0:
+        raise ValueError(f"pre-extension x_0 must be > 0 m to size a spool, got {x_0}")
     spline = _profile(phi, tau)
     grid = np.linspace(float(spline.x[0]), float(spline.x[-1]), int(n_points))
     W_end = float(spline.integrate(grid[0], grid[-1]))
     if not W_end > 0.0:
         raise NumericsError(f"target torque of joint '{joint}' stores no energy over the range; cannot size the spool")
-    # stiffness at which the force grows by sqrt(2) over the range (2 k_s W_end = F_0^2 in (S3))
-    k_ref = F_0 * F_0 / (2.0 * W_end)
+    if F_0 is not None:
+        # stiffness at which the force grows by sqrt(2) over the range (2 k_s W_end = F_0^2 in (S3))
+        k_ref = F_0 * F_0 / (2.0 * W_end)
+    else:
+        # stiffness whose preload alone gives the largest torque the arm r_target: k x_0 r = max tau
+        k_ref = float(np.max(spline(grid))) / (r_target * x_0)
+
+    def spring(log_k: float) -> LinearSpring:
+        k = float(np.exp(log_k))
+        return LinearSpring(k, F_0 if F_0 is not None else k * x_0, d)
 
     def excess(log_k: float) -> float | None:
         try:
-            a = _arc(spline, grid, LinearSpring(float(np.exp(log_k)), F_0, d), joint=joint, gear=gear,
-                     with_curvature=False)
+            a = _arc(spline, grid, spring(log_k), joint=joint, gear=gear, with_curvature=False)
         except _ArmReachesAnchor:
             return d - r_target  # too soft: larger than any admissible spool
         except _Cusp:
@@ -396,15 +412,16 @@ def stiffness_for_max_radius(
                 return -r_target if e is None else e  # a cusp only appears on the stiff side
 
             root = brentq(f, log_k[i], log_k[i + 1], rtol=SPOOL_STIFFNESS_RTOL, maxiter=SPOOL_STIFFNESS_MAXITER)
-            return float(np.exp(root))
+            return spring(root)
+    held = f"F_0 = {F_0:.6g} N" if F_0 is not None else f"x_0 = {x_0:.6g} m"
     if values[0] is not None and values[0] <= 0.0:
         raise NumericsError(
             f"spool of joint '{joint}' is already smaller than {r_target:.6g} m with the softest scanned "
-            f"spring k_s = {np.exp(log_k[0]):.3g} N/m; lower the preload F_0 = {F_0:.6g} N"
+            f"spring k_s = {np.exp(log_k[0]):.3g} N/m at {held}"
         )
     reached = min((v for v in values if v is not None), default=None)
+    floor = f"; the arm at phi_min is tau/F_0 = {float(spline(grid[0])) / F_0:.6g} m whatever k_s" if F_0 else ""
     raise NumericsError(
-        f"no spring stiffness gives joint '{joint}' a spool of max radius {r_target:.6g} m with F_0 = {F_0:.6g} N "
-        f"(smallest reached {'none' if reached is None else f'{reached + r_target:.6g} m'}; the arm at "
-        f"phi_min is tau/F_0 = {float(spline(grid[0])) / F_0:.6g} m whatever k_s)"
+        f"no spring stiffness gives joint '{joint}' a spool of max radius {r_target:.6g} m at {held} "
+        f"(smallest reached {'none' if reached is None else f'{reached + r_target:.6g} m'}{floor})"
     )

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from scipy.integrate import quad
 
 from pnsa_cli.errors import NumericsError
-from pnsa_cli.spool.synthesis import LinearSpring, stiffness_for_max_radius, synthesize_spool
+from pnsa_cli.spool.synthesis import LinearSpring, spring_for_max_radius, synthesize_spool
 
 
 def _q_in(msg: str) -> float:
@@ -254,22 +254,43 @@ def test_stiffer_spring_never_lengthens_the_moment_arm(k1, dk):
 # --------------------------------------------------------------------------------------------- sizing
 
 
-def test_stiffness_for_max_radius_hits_the_target_and_orders_the_sizes():
-    # Ref. [36] sizes one profile from 93 mm down to 19 mm by the spring; here the profile's arm at
-    # phi_min is tau(-1) / F_0 = 1.60 / 60 = 27 mm, so reachable targets start a little above that.
+def test_fixed_preload_sizing_hits_the_target_and_orders_the_sizes():
+    # With F_0 fixed the arm at phi_min is tau(-1) / F_0 = 1.60 / 60 = 27 mm whatever k_s (S15), so
+    # reachable targets lie above that; a smaller spool needs a stiffer spring.
     phi = np.linspace(-1.0, 1.0, 101)
     tau = smooth_tau(phi) * 4.0
     F_0, d = 60.0, 0.25
     ks = []
     for target in (0.093, 0.06, 0.04):
-        k = stiffness_for_max_radius(phi, tau, F_0, d, target, joint="j")
-        s = synthesize_spool(phi, tau, LinearSpring(k, F_0, d), joint="j")
+        spring = spring_for_max_radius(phi, tau, d, target, F_0=F_0, joint="j")
+        assert spring.F_0 == F_0 and spring.d == d
+        s = synthesize_spool(phi, tau, spring, joint="j")
         assert s.max_radius == pytest.approx(target, rel=1e-8)
-        ks.append(k)
+        ks.append(spring.k_s)
     assert ks[0] < ks[1] < ks[2]
 
 
-def test_stiffness_for_unreachable_radius_raises():
+def test_fixed_pre_extension_sizing_spans_the_papers_93_to_19_mm():
+    # Sec. 6 / ref. [36] Fig. 6: one spring profile realised by spools of 93 mm down to 19 mm max radius.
+    # With a fixed pre-extension x_0 (F_0 = k_s x_0) every arm shrinks with k_s, so the whole range is
+    # reachable; here the pair's spool 1 of w = 2 sin 2q - 0.5 q with n = 2.
+    q = np.linspace(-1.0, 1.0, 81)
+    w = 2.0 * np.sin(2.0 * q) - 0.5 * q
+    c = max(0.0, w.max()) + 0.1 * np.abs(w).max()
+    phi, tau = 2.0 * q, (c - w) / 2.0
+    ks = []
+    for target in (0.093, 0.05, 0.019):
+        spring = spring_for_max_radius(phi, tau, 0.25, target, x_0=0.05, joint="j", gear=2.0)
+        assert spring.F_0 == pytest.approx(0.05 * spring.k_s, rel=1e-15)
+        s = synthesize_spool(phi, tau, spring, joint="j", gear=2.0)
+        assert s.max_radius == pytest.approx(target, rel=1e-8)
+        ks.append(spring.k_s)
+    assert ks[0] < ks[1] < ks[2]
+
+
+def test_unreachable_radius_raises():
     phi = np.linspace(-1.0, 1.0, 101)
     with pytest.raises(NumericsError, match=r"no spring stiffness gives joint 'j' a spool of max radius 0.005 m"):
-        stiffness_for_max_radius(phi, smooth_tau(phi), 40.0, 0.15, 0.005, joint="j")
+        spring_for_max_radius(phi, smooth_tau(phi), 0.15, 0.005, F_0=40.0, joint="j")
+    with pytest.raises(ValueError, match="exactly one"):
+        spring_for_max_radius(phi, smooth_tau(phi), 0.15, 0.05, F_0=40.0, x_0=0.01, joint="j")
