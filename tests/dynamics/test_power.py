@@ -51,3 +51,17 @@ def test_no_motor_force_grid_means_zero_power(minimal_map):
     bare = TorqueMap(minimal_map.q, minimal_map.q_m, minimal_map.torque(*np.meshgrid(minimal_map.q, minimal_map.q_m, indexing="ij")))
     s = simulate_swing(bare, SwingParams(), n=81).series
     assert np.all(s.motor_force == 0.0) and np.all(s.power_electrical == 0.0)
+
+
+def test_table_columns_have_equal_lengths(closed_form_map):
+    from pnsa_cli.dynamics.models import VSAParams
+    from pnsa_cli.dynamics.step import vsa_step
+    from pnsa_cli.dynamics.tables import sea_stability_columns, step_columns, task_columns
+
+    for cols in (
+        step_columns(vsa_step(VSAParams(5.0, 2.0, 10.0, 4.0), 0.3, 30.0, 1.0, n=11)),
+        sea_stability_columns(sea_stability_table((5.0,), (2.0,), (10.0,))),
+        task_columns(simulate_stance(closed_form_map, n=21)),
+    ):
+        assert len({len(v) for v in cols.values()}) == 1
+    assert list(step_columns(vsa_step(VSAParams(5.0, 2.0, 10.0, 4.0), 0.3, 30.0, 1.0, n=3))["actuator"]) == ["vsa"] * 3
