@@ -294,3 +294,21 @@ def test_unreachable_radius_raises():
         spring_for_max_radius(phi, smooth_tau(phi), 0.15, 0.005, F_0=40.0, joint="j")
     with pytest.raises(ValueError, match="exactly one"):
         spring_for_max_radius(phi, smooth_tau(phi), 0.15, 0.05, F_0=40.0, x_0=0.01, joint="j")
+
+
+@pytest.mark.parametrize("k_s", [0.0, 300.0, 1500.0])
+def test_outline_polygon_is_simple_convex_ccw_and_holds_the_axis(k_s):
+    # the part that gets cut: counter-clockwise, convex at every vertex, exterior angles summing to
+    # exactly one turn (so it cannot cross itself), and the axis O strictly inside
+    phi = np.linspace(-1.0, 1.0, 101)
+    s = synthesize_spool(phi, smooth_tau(phi), LinearSpring(k_s, 40.0, 0.15), joint="j")
+    x, y = s.outline_x, s.outline_y
+    ex, ey = np.roll(x, -1) - x, np.roll(y, -1) - y
+    turn = np.arctan2(ex * np.roll(ey, -1) - ey * np.roll(ex, -1), ex * np.roll(ex, -1) + ey * np.roll(ey, -1))
+    assert np.all(turn > -1e-12)
+    assert np.sum(turn) == pytest.approx(2 * np.pi, abs=1e-9)
+    # O on the inner side of every edge, by at least the hub radius minus the chord sag
+    dist_O = (ex * (0 - y) - ey * (0 - x)) / np.hypot(ex, ey)
+    assert np.min(dist_O) > 0.9 * s.hub_radius
+    # the clamp vertex is the phi_min contact point
+    assert (x[s.clamp_index], y[s.clamp_index]) == (s.x[0], s.y[0])
