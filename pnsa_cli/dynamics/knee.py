@@ -23,16 +23,16 @@ phi_t = 0.3 rad, b = 0.1 N m s/rad, slider 0.78 -> 0 -> 1.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
 from pnsa_cli import tolerances as tol
-from pnsa_cli.errors import NumericsError
 from pnsa_cli.dynamics.models import TorqueMap, map_exit_event, require_inside, torque_map_rhs
 from pnsa_cli.dynamics.power import DRIVE_EFFICIENCY, electrical_power, slider_power
 from pnsa_cli.dynamics.step import integrate, stable_equilibrium
+from pnsa_cli.errors import NumericsError
 
 G = 9.81  # gravitational acceleration [m/s^2]
 
@@ -222,11 +222,18 @@ def _simulate(
     bps = profile.breakpoints()
     x = np.array([q0, 0.0])
     ts, ys, ev_t, ev_y = [], [], [[] for _ in extra_events], [[] for _ in extra_events]
-    segments = [(a, c) for a, c in zip(bps[:-1], bps[1:]) if c > a]
+    segments = [(a, c) for a, c in zip(bps[:-1], bps[1:], strict=True) if c > a]
     for k, (a, c) in enumerate(segments):
         inside = t_eval[(t_eval > a) & (t_eval < c)]
         seg_t = np.concatenate(([a], inside, [c]))
-        sol = integrate(rhs, x, seg_t, f"the {task} task (t in [{a:.3g}, {c:.3g}] s)", events=[exit_event, *extra_events], method=method)
+        sol = integrate(
+            rhs,
+            x,
+            seg_t,
+            f"the {task} task (t in [{a:.3g}, {c:.3g}] s)",
+            events=[exit_event, *extra_events],
+            method=method,
+        )
         if sol.status == 1 and sol.t_events[0].size:
             te = float(sol.t_events[0][0])
             raise NumericsError(
@@ -286,7 +293,18 @@ def simulate_stance(
     q_m0 = float(params.profile.position(0.0))
     q0 = _initial_posture(tmap, params.load, q_m0, 0.0, "stance")
     res, _, _ = _simulate(
-        "stance", tmap, params.inertia, params.b, params.load, params.profile, params.L0, params.efficiency, q0, n, progress, method
+        "stance",
+        tmap,
+        params.inertia,
+        params.b,
+        params.load,
+        params.profile,
+        params.L0,
+        params.efficiency,
+        q0,
+        n,
+        progress,
+        method,
     )
     return res
 
@@ -307,7 +325,9 @@ def simulate_swing(
     q_m0 = float(params.profile.position(0.0))
     q0 = _initial_posture(tmap, params.load, q_m0, 0.0, "swing")
     if q0 >= leave_angle:
-        raise ValueError(f"the knee starts flexed ({q0:.3g} rad >= leave_angle); raise q_m at the start or the threshold")
+        raise ValueError(
+            f"the knee starts flexed ({q0:.3g} rad >= leave_angle); raise q_m at the start or the threshold"
+        )
 
     def crossing(t, x):
         return x[0] - leave_angle

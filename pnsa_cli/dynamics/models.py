@@ -17,8 +17,8 @@ stated in each docstring. Force laws come from `pnsa_cli.mechanisms.actuators` (
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from scipy.interpolate import BSpline, RectBivariateSpline
@@ -139,7 +139,9 @@ def pnsa_minimal_rhs(p: PNSAParams, u: Callable[[float], float]):
 def _check_axis(name: str, x) -> np.ndarray:
     x = np.asarray(x, dtype=float)
     if x.ndim != 1 or x.size < 4:
-        raise ValueError(f"{name} grid must be one-dimensional with at least 4 points (cubic spline), got shape {x.shape}")
+        raise ValueError(
+            f"{name} grid must be one-dimensional with at least 4 points (cubic spline), got shape {x.shape}"
+        )
     if not np.all(np.isfinite(x)) or np.any(np.diff(x) <= 0.0):
         raise ValueError(f"{name} grid must be finite and strictly increasing")
     return x
@@ -179,7 +181,7 @@ class TorqueMap:
         return RectBivariateSpline(self.q, self.q_m, values, kx=3, ky=3, s=0)
 
     @classmethod
-    def from_function(cls, f, q, q_m, motor_force=None, stiffness=None) -> "TorqueMap":
+    def from_function(cls, f, q, q_m, motor_force=None, stiffness=None) -> TorqueMap:
         """Tabulate callables f(q, q_m) (and optionally motor_force(q, q_m), stiffness(q, q_m)) on a grid."""
         Q, QM = np.meshgrid(np.asarray(q, float), np.asarray(q_m, float), indexing="ij")
         F = None if motor_force is None else motor_force(Q, QM) * np.ones_like(Q)

@@ -25,8 +25,8 @@ State x = [q, q', q_m, q_m']; F is the force of the environment on the output.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence
 
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
@@ -42,7 +42,9 @@ def _check(alpha: float, beta: float, k_0: float) -> None:
             raise ValueError(f"{name} must be positive and finite (Section II-B), got {v!r}")
 
 
-def sea_state_matrix(alpha: float, beta: float, k_0: float, k_d: float, m_e: float = 0.0, b_e: float = 0.0, k_e: float = 0.0) -> np.ndarray:
+def sea_state_matrix(
+    alpha: float, beta: float, k_0: float, k_d: float, m_e: float = 0.0, b_e: float = 0.0, k_e: float = 0.0
+) -> np.ndarray:
     """State matrix of the SEA closed loop (10), (11), (13), (14), optionally coupled to an environment.
 
     The environment is a mass m_e (relative to the output inertia), damper b_e [1/s] and spring k_e
@@ -106,7 +108,9 @@ def _largest_passing(passes: Callable[[float], float], k_lo: float, k_cap: float
     passes(k) < 0 means 'acceptable'. Returns k_cap when every doubling up to k_cap passes.
     """
     if passes(k_lo) >= 0.0:
-        raise NumericsError(f"the closed loop fails already at k_d = {k_lo:.3g} (no stable desired stiffness) in {where}")
+        raise NumericsError(
+            f"the closed loop fails already at k_d = {k_lo:.3g} (no stable desired stiffness) in {where}"
+        )
     k_prev = k_lo
     for _ in range(tol.DYN_SEA_BRACKET_MAX_DOUBLINGS):
         k_next = 2.0 * k_prev
@@ -210,7 +214,9 @@ def k_max_contact(alpha: float, beta: float, k_0: float) -> float:
     )
 
 
-def destabilising_environment(alpha: float, beta: float, k_0: float, k_d: float, omega: float) -> tuple[float, float, float]:
+def destabilising_environment(
+    alpha: float, beta: float, k_0: float, k_d: float, omega: float
+) -> tuple[float, float, float]:
     """A passive mass-spring-damper environment (m_e, b_e, k_e) that puts a closed-loop pole at j omega.
 
     Exists when Re Z(j omega) < 0: Z_e(j omega) = m_e j omega + b_e + k_e / (j omega) = -Z(j omega) gives
@@ -266,7 +272,7 @@ def sea_stability_table(
                 done += 1
                 if progress is not None:
                     progress(done, total)
-    al, be, k0, case, kc, kp = (np.array(c) for c in zip(*rows))
+    al, be, k0, case, kc, kp = (np.array(c) for c in zip(*rows, strict=True))
     kc = kc.astype(float)
     kp = kp.astype(float)
     rel = np.abs(kc - kp) / kc

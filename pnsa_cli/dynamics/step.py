@@ -15,16 +15,14 @@ Braun, Chalvet & Dahiya 2018, Sections II-III:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from pnsa_cli import tolerances as tol
-from pnsa_cli.errors import NumericsError
-from pnsa_cli.mechanisms import actuators
 from pnsa_cli.dynamics.models import (
     PNSAParams,
     SEAParams,
@@ -38,6 +36,8 @@ from pnsa_cli.dynamics.models import (
     sea_rhs,
     vsa_rhs,
 )
+from pnsa_cli.errors import NumericsError
+from pnsa_cli.mechanisms import actuators
 
 
 @dataclass(frozen=True)
@@ -243,12 +243,16 @@ def pnsa_map_step(
     )
     if sol.status == 1:
         te = float(sol.t_events[0][0])
-        raise NumericsError(f"the output left the torque map's q range {tmap.q_range} at t = {te:.4g} s of the PNSA step")
+        raise NumericsError(
+            f"the output left the torque map's q range {tmap.q_range} at t = {te:.4g} s of the PNSA step"
+        )
     q, qd, qm, _ = sol.y
     q_lo, q_hi = tmap.q_range
     q_star = np.empty(t.size)
     found = np.empty(t.size, bool)
     for i in range(t.size):
-        q_star[i], found[i] = stable_equilibrium(lambda s, m=qm[i]: tmap.torque(s, np.full_like(s, m)), q_lo, q_hi, q[i])
+        q_star[i], found[i] = stable_equilibrium(
+            lambda s, m=qm[i]: tmap.torque(s, np.full_like(s, m)), q_lo, q_hi, q[i]
+        )
     k_a = np.where(found, tmap.stiffness(np.where(found, q_star, 0.0), qm), np.nan)
     return StepResponse("pnsa", t, q, qd, qm, np.zeros(t.size), q_star, k_a, found)

@@ -44,11 +44,15 @@ def test_metrics_and_power_of_both_tasks(closed_form_map, minimal_map):
     # the swing map carries F_m = 30 q^2 N: power only while the slider moves and the knee is flexed
     assert m.swing_peak_power > 0.0
     assert np.all(swing.power_electrical[swing.q_m_dot == 0.0] == 0.0)
-    assert np.allclose(swing.power_electrical[swing.power_mechanical > 0], swing.power_mechanical[swing.power_mechanical > 0] / 0.81)
+    assert np.allclose(
+        swing.power_electrical[swing.power_mechanical > 0], swing.power_mechanical[swing.power_mechanical > 0] / 0.81
+    )
 
 
 def test_no_motor_force_grid_means_zero_power(minimal_map):
-    bare = TorqueMap(minimal_map.q, minimal_map.q_m, minimal_map.torque(*np.meshgrid(minimal_map.q, minimal_map.q_m, indexing="ij")))
+    bare = TorqueMap(
+        minimal_map.q, minimal_map.q_m, minimal_map.torque(*np.meshgrid(minimal_map.q, minimal_map.q_m, indexing="ij"))
+    )
     s = simulate_swing(bare, SwingParams(), n=81).series
     assert np.all(s.motor_force == 0.0) and np.all(s.power_electrical == 0.0)
 
