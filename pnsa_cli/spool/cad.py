@@ -7,8 +7,8 @@ a file; the project's store module saves ``doc`` (``doc.saveas``) or the SVG tex
 
 from __future__ import annotations
 
-import numpy as np
 import ezdxf
+import numpy as np
 from ezdxf.document import Drawing
 
 # DXF $INSUNITS codes and the factor from metres to the drawing unit
@@ -89,7 +89,7 @@ def spool_svg(x: np.ndarray, y: np.ndarray, *, units: str = "mm") -> str:
     y0, y1 = min(float(Y.min()), -a) - pad, max(float(Y.max()), a) + pad
     w, h = x1 - x0, y1 - y0
     mm = 1000.0 / scale  # CSS knows mm but not m: the physical size is always given in mm
-    path = "M " + " L ".join(f"{u:.9g} {v:.9g}" for u, v in zip(X, Y)) + " Z"
+    path = "M " + " L ".join(f"{u:.9g} {v:.9g}" for u, v in zip(X, Y, strict=True)) + " Z"
     stroke = 0.005 * max(w, h)
     return (
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{w * mm:.9g}mm" height="{h * mm:.9g}mm" '

@@ -15,8 +15,8 @@ Everything here is polygon computational geometry, in SI units and radians.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -62,7 +62,9 @@ def _polygon(x: np.ndarray, y: np.ndarray, d: float, joint: str) -> tuple[np.nda
     R2 = float(np.max(x * x + y * y))
     area2 = float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
     if area2 <= 0.0:
-        raise NumericsError(f"spool outline of joint '{joint}' is not counter-clockwise (signed area {area2 / 2:.3g} m^2)")
+        raise NumericsError(
+            f"spool outline of joint '{joint}' is not counter-clockwise (signed area {area2 / 2:.3g} m^2)"
+        )
     turn = ex * np.roll(ey, -1) - ey * np.roll(ex, -1)
     bad = np.flatnonzero(turn < -SPOOL_POLY_CONVEX_REL_TOL * R2)
     if bad.size:

@@ -17,8 +17,8 @@ for why this differs in sign from a literal "spool torque = w/n".
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -45,9 +45,10 @@ class PairCheck:
     """Forward check of a pair against the target w(q) at the given joint angles.
 
     q [rad], w_target [Nm], w_realised [Nm] (the torque applied to the joint, -(n tau_1 - n tau_2),
-    from the cable geometry), w_energy [Nm] (the same, -d(E_1 + E_2)/dq, by central differences), max_rel_error and rms_rel_error of
-    w_realised - w_target relative to max |w_target|, energy_max_rel_error of w_energy - w_realised
-    on the same scale, and each spool's forward result (phi_1 = n q, phi_2 = -n q).
+    from the cable geometry), w_energy [Nm] (the same, -d(E_1 + E_2)/dq, by central differences),
+    max_rel_error and rms_rel_error of w_realised - w_target relative to max |w_target|,
+    energy_max_rel_error of w_energy - w_realised on the same scale, and each spool's forward result
+    (phi_1 = n q, phi_2 = -n q).
     """
 
     joint: str

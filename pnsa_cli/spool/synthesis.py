@@ -254,7 +254,7 @@ def _check(arc: _Arc, spring: LinearSpring, *, joint: str, gear: float, r_min: f
         j = int(np.argmax(excess))
         if excess[j] > tol:
             raise NumericsError(
-                f"spool outline self-intersects: the cable line at " + _where(joint, phi[i], gear)
+                "spool outline self-intersects: the cable line at " + _where(joint, phi[i], gear)
                 + f" cuts through the outline near q = {phi[j] / gear:.6g} rad"
             )
     r_lo = 0.0 if r_min is None else float(r_min)
