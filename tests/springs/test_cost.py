@@ -242,8 +242,8 @@ def _exact_solve(A, b):
 
 def test_lambda_1e6_against_exact_rational_reference():
     # Exact solution of (K + G) Y = Z for the float data (design matrix, weights, mu) converted exactly to
-    # rationals, with the exact integer Q: the stacked-QR result must agree to 1e-9 relative although
-    # cond(K + G) ~ 1e10 here.
+    # rationals, with the exact integer Q: the stacked-QR result must agree to 1e-12 relative although
+    # cond(K + G) = 7e8 and 5e9 here.
     N = 4
     grid = make_grid(N)
     t, w = gauss_legendre_grid(np.linspace(0, T, 21), 3)
@@ -261,7 +261,7 @@ def test_lambda_1e6_against_exact_rational_reference():
         Zx = [sum((A[k][a] * b[k] for k in range(len(A))), Fraction(0)) for a in range(nb)]
         Y_exact = np.array([float(v) for v in _exact_solve(H, Zx)])
         err = np.abs(d.Y[grid.block(i)] - Y_exact).max() / np.abs(Y_exact).max()
-        assert err < 1e-9, err
+        assert err < 1e-12, err  # measured 1.4e-15 and 4.9e-16; np.linalg.solve(K + G, Z) gives 6e-9 and 1.1e-7
         assert np.linalg.cond(np.array([[float(v) for v in r] for r in H])) > 1e8  # the case is really stiff
 
 
