@@ -52,6 +52,10 @@ class EnumeratedSprings:
     n_combinations: int
     n_accepted: int
 
+    def __iter__(self):
+        """Unpacks as (Y, active_mask, multipliers)."""
+        return iter((self.Y, self.active_mask, self.multipliers))
+
 
 def enumerate_active_sets(
     K,

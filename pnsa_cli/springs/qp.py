@@ -190,6 +190,10 @@ class ConstrainedSprings:
     osqp_iterations: int
     active_set_changes: int
 
+    def __iter__(self):
+        """Unpacks as (Y, active_mask, multipliers)."""
+        return iter((self.Y, self.active_mask, self.multipliers))
+
 
 class StiffnessConstrainedSprings:
     """QP min 1/2 Y^T (K + G) Y - Z^T Y s.t. A Y <= b, set up once and re-solved as K, Z change.

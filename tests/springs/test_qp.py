@@ -112,8 +112,9 @@ def test_fig7_like_case_active_set_and_kkt():
     np.testing.assert_allclose(res.cost_increase, ref.cost_increase, rtol=1e-8)
     assert design.C_star < res.C_star < terms.C0
     # Cholesky path with explicit matrices gives the same answer
-    res2 = solver.solve(terms.K, terms.Z, G)
-    np.testing.assert_allclose(res2.Y, res.Y, atol=1e-9 * np.abs(res.Y).max())
+    Y2, active2, eta2 = solver.solve(terms.K, terms.Z, G)
+    np.testing.assert_allclose(Y2, res.Y, atol=1e-9 * np.abs(res.Y).max())
+    assert np.array_equal(active2, res.active_mask) and np.allclose(eta2, res.multipliers, atol=1e-9)
 
 
 def test_setup_once_and_resolve_with_new_trajectory():
