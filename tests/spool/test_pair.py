@@ -97,10 +97,13 @@ def test_progress_reaches_total():
 
 
 @settings(max_examples=15, deadline=None)
-@given(a=st.floats(0.2, 5.0), b=st.floats(-0.5, 0.5))
+@given(a=st.floats(0.2, 5.0), b=st.floats(-1.0, 1.0))
 def test_pair_realises_scaled_profiles(a, b):
-    # any profile a (2 sin 2q) + b q with springs scaled by a keeps the 1 % target ((S16) scaling)
+    # profiles a (2 sin 2q + b q): the shape b is realised within 1 % (b in [-1, 1] checked on a grid,
+    # ~2e-6), and scaling torque and springs together by a leaves the spools unchanged (S16)
     q = np.linspace(-1.0, 1.0, 61)
-    w = a * 2.0 * np.sin(2.0 * q) + b * q
+    w = a * (2.0 * np.sin(2.0 * q) + b * q)
     p = synthesize_pair(q, w, LinearSpring(300.0 * a, 50.0 * a, 0.15), n=2.0, joint="j", n_points=361)
     assert check_pair(p).max_rel_error < 1e-2
+    ref = synthesize_pair(q, w / a, LinearSpring(300.0, 50.0, 0.15), n=2.0, joint="j", n_points=361)
+    assert np.max(np.abs(p.spool1.outline_x - ref.spool1.outline_x)) < 1e-12 * ref.spool1.max_radius
