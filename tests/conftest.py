@@ -1,0 +1,148 @@
+"""Shared fixtures for the foundation tests (spec, pipeline, tracking, report, CLI).
+
+Every run goes into a tmp folder (never the repo's runs/). The expensive thing is a cache miss of
+the analytic stage (figure rendering, ~1-4 s on a loaded machine), so the runs most tests look at are
+made once per session by `paper_runs` and shared; tests that need their own runs folder reuse its
+cache (``--cache``/``cache_dir``) so they are cache hits.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SPECS = Path(__file__).resolve().parent / "specs"
+SMALL_SPEC = SPECS / "small.yaml"  # the paper spec at reduced resolution
+PAPER_SPEC = REPO / "specs" / "paper" / "braun2018-pnsa.yaml"
+
+
+@dataclass
+class CliResult:
+    code: int
+    stdout: str
+    stderr: str
+
+    @property
+    def err_lines(self) -> list[str]:
+        return [line for line in self.stderr.splitlines() if line.strip()]
+
+    @property
+    def out_lines(self) -> list[str]:
+        return [line for line in self.stdout.splitlines() if line.strip()]
+
+
+def run_main(*args: str | Path) -> CliResult:
+    """Run the real `pnsa_cli.cli.main` in this process (no import cost) and capture what it prints.
+
+    `main()` is what the console script calls: it maps SpecError to exit 2 and other pnsa errors to 1.
+    """
+    from pnsa_cli import cli
+
+    out, err = io.StringIO(), io.StringIO()
+    argv = sys.argv
+    sys.argv = ["pnsa", *map(str, args)]
+    code = 0
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                cli.main()
+            except SystemExit as exc:
+                code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    finally:
+        sys.argv = argv
+    return CliResult(code, out.getvalue(), err.getvalue())
+
+
+def run_subprocess(*args: str | Path, timeout: float = 120, cwd: Path = REPO) -> CliResult:
+    """`python -m pnsa_cli.cli ARGS` in a fresh interpreter: the real entry point, exit code and streams."""
+    env = dict(os.environ, PYTHONPATH=str(REPO), COLUMNS="200")
+    env.pop("PNSA_DEBUG", None)
+    proc = subprocess.run(
+        [sys.executable, "-m", "pnsa_cli.cli", *map(str, args)],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+    return CliResult(proc.returncode, proc.stdout, proc.stderr)
+
+
+@pytest.fixture
+def cli():
+    return run_main
+
+
+@pytest.fixture
+def cli_subprocess():
+    return run_subprocess
+
+
+@dataclass
+class PaperRuns:
+    """Runs of tests/specs/small.yaml in one runs folder, made once per session.
+
+    base     -- first run (cache miss)
+    rerun    -- same spec again (cache hit)
+    kc       -- `--set actuator.cam.k_c=25000 --explain` (miss), its CLI output in kc_cli
+    forced   -- same spec as base with `--force` (miss)
+    """
+
+    out: Path
+    base: Path
+    rerun: Path
+    kc: Path
+    forced: Path
+    kc_cli: CliResult
+    rerun_cli: CliResult
+
+    @property
+    def cache(self) -> Path:
+        return self.out / ".cache"
+
+
+def _run_dir_from_output(result: CliResult) -> Path:
+    last = [line for line in result.out_lines if line.startswith("run ")]
+    assert result.code == 0, result.stderr
+    assert last, result.stdout
+    return Path(last[-1].rsplit(" -> ", 1)[1].strip())
+
+
+def after_second_of(t0: float) -> None:
+    """Wait until the UTC second has changed since t0, so two runs of one spec get distinct ids.
+
+    (Run ids have one-second resolution; same-second collisions are tested on purpose elsewhere.)
+    """
+    while int(time.time()) == int(t0):
+        time.sleep(0.05)
+
+
+@pytest.fixture(scope="session")
+def paper_runs(tmp_path_factory) -> PaperRuns:
+    out = tmp_path_factory.mktemp("paper_runs") / "runs"
+    t0 = time.time()
+    base = run_main("run", SMALL_SPEC, "--out", out, "-q", "--explain")
+    after_second_of(t0)
+    t1 = time.time()
+    rerun = run_main("run", SMALL_SPEC, "--out", out, "-q", "--explain")
+    kc = run_main("run", SMALL_SPEC, "--out", out, "-q", "--explain", "--set", "actuator.cam.k_c=25000")
+    after_second_of(t1)
+    forced = run_main("run", SMALL_SPEC, "--out", out, "-q", "--force")
+    return PaperRuns(
+        out=out,
+        base=_run_dir_from_output(base),
+        rerun=_run_dir_from_output(rerun),
+        kc=_run_dir_from_output(kc),
+        forced=_run_dir_from_output(forced),
+        kc_cli=kc,
+        rerun_cli=rerun,
+    )
