@@ -1,0 +1,279 @@
+"""The runner: cache hits and misses, --force, --explain, failed stages, concurrent runs, temporary folders.
+
+Expected behaviour from issue 2 (Pipeline and Runs sections) and pnsa_cli/pipeline/runner.py's
+docstring. Runs use tests/specs/small.yaml; most share the session's `paper_runs` folder and cache.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import shutil
+import subprocess
+import sys
+from datetime import UTC, datetime
+
+import pyarrow.parquet as pq
+import pytest
+
+from pnsa_cli.cli import load_spec
+from pnsa_cli.errors import NumericsError
+from pnsa_cli.pipeline import graph
+from pnsa_cli.pipeline.runner import run_spec
+from pnsa_cli.tracking import runs
+from tests.conftest import REPO, SMALL_SPEC, run_main
+
+
+def manifest(run_dir):
+    return json.loads((run_dir / "manifest.json").read_text())
+
+
+def cache_entries(cache_root, stage="analytic"):
+    folder = cache_root / stage
+    return sorted(p.name for p in folder.iterdir()) if folder.is_dir() else []
+
+
+# ----------------------------------------------------------------------------------------------
+# Cache: hit, miss, force, explain
+
+
+def test_first_run_misses_rerun_hits_force_misses(paper_runs):
+    base, rerun, forced = (manifest(paper_runs.base), manifest(paper_runs.rerun), manifest(paper_runs.forced))
+    assert [s["cache"] for s in base["stages"].values()] == ["miss"]
+    assert set(rerun["stages"]) == set(base["stages"]) and all(s["cache"] == "hit" for s in rerun["stages"].values())
+    assert all(s["cache"] == "miss" for s in forced["stages"].values())
+    for m in (base, rerun, forced):
+        assert m["status"] == "complete"
+    # the same spec gives the same keys whether computed, reused or forced
+    keys = {name: s["key"] for name, s in base["stages"].items()}
+    assert {n: s["key"] for n, s in rerun["stages"].items()} == keys
+    assert {n: s["key"] for n, s in forced["stages"].items()} == keys
+    assert base["spec_hash"] == rerun["spec_hash"] == forced["spec_hash"]
+
+
+def test_cache_hit_reproduces_the_tables_exactly(paper_runs):
+    assert manifest(paper_runs.rerun)["tables"] == manifest(paper_runs.base)["tables"]
+    assert manifest(paper_runs.forced)["tables"] == manifest(paper_runs.base)["tables"]
+
+
+def test_changed_value_reruns_and_explain_names_the_field(paper_runs):
+    kc = manifest(paper_runs.kc)
+    assert kc["stages"]["analytic"]["cache"] == "miss"
+    assert kc["stages"]["analytic"]["key"] != manifest(paper_runs.base)["stages"]["analytic"]["key"]
+    why = "runs: spec values changed (actuator.cam.k_c: 21900.0 -> 25000.0)"
+    assert kc["stages"]["analytic"]["explain"] == why
+    assert f"    {why}" in paper_runs.kc_cli.out_lines
+    assert "    reused: an identical entry is in the cache" in paper_runs.rerun_cli.out_lines
+    assert manifest(paper_runs.forced)["stages"]["analytic"]["explain"] == "reruns: --force"
+
+
+def test_run_output_lines(paper_runs):
+    lines = paper_runs.rerun_cli.out_lines
+    assert lines[0].split()[:2] == ["analytic", "hit"]
+    assert lines[-1] == f"run {paper_runs.rerun.name}: complete -> {paper_runs.rerun}"
+
+
+# ----------------------------------------------------------------------------------------------
+# A failing stage
+
+
+def _patch_analytic(monkeypatch, **changes):
+    stage = dataclasses.replace(graph.BY_NAME["analytic"], **changes)
+    monkeypatch.setattr(graph, "STAGES", [stage if s.name == "analytic" else s for s in graph.STAGES])
+    monkeypatch.setitem(graph.BY_NAME, "analytic", stage)
+
+
+def _boom_numerics(spec, inputs, progress):
+    raise NumericsError("leaf spring has no active length left at q_m = 1")
+
+
+def _boom_figures(output, spec):
+    raise NumericsError("figure failed on purpose")
+
+
+def _boom_bug(spec, inputs, progress):
+    raise ZeroDivisionError("division by zero on purpose")
+
+
+def _only_run(out):
+    dirs = [p for p in out.iterdir() if p.is_dir() and not p.name.startswith(".")]
+    assert len(dirs) == 1, dirs
+    return dirs[0]
+
+
+def test_failing_stage_leaves_a_failed_run_and_no_cache_entry(tmp_path, monkeypatch):
+    _patch_analytic(monkeypatch, run=_boom_numerics)
+    out = tmp_path / "runs"
+    r = run_main("run", SMALL_SPEC, "--out", out, "-q")
+    assert r.code == 1
+    run_dir = _only_run(out)
+    assert r.err_lines == [
+        "error: leaf spring has no active length left at q_m = 1",
+        f"run folder (status failed): {run_dir}",
+    ]
+    m = manifest(run_dir)
+    assert m["status"] == "failed" and m["ended"] is not None
+    assert m["error"]["stage"] == "analytic"
+    assert m["error"]["type"] == "NumericsError"
+    assert m["error"]["message"] == "leaf spring has no active length left at q_m = 1"
+    assert "traceback" not in m["error"]  # a pnsa error is a reason, not a bug
+    assert m["stages"]["analytic"]["status"] == "failed"
+    assert m["run_id"] == run_dir.name
+    assert not (run_dir / "report.html").exists()
+    assert not (run_dir / "metrics.parquet").exists()
+    assert (run_dir / "spec.yaml").is_file()
+    assert cache_entries(out / ".cache") == []
+    assert not list(out.glob(".tmp-*"))
+
+
+def test_failing_figures_are_not_cached_either(tmp_path, monkeypatch):
+    _patch_analytic(monkeypatch, figures=_boom_figures)
+    out = tmp_path / "runs"
+    r = run_main("run", SMALL_SPEC, "--out", out, "-q")
+    assert r.code == 1 and r.err_lines[0] == "error: figure failed on purpose"
+    assert manifest(_only_run(out))["status"] == "failed"
+    assert cache_entries(out / ".cache") == []
+    assert not list((out / ".cache").rglob(".tmp-*"))
+
+
+def test_unexpected_exception_is_one_line_and_kept_in_the_manifest(tmp_path, monkeypatch):
+    monkeypatch.delenv("PNSA_DEBUG", raising=False)
+    _patch_analytic(monkeypatch, run=_boom_bug)
+    out = tmp_path / "runs"
+    r = run_main("run", SMALL_SPEC, "--out", out, "-q")
+    assert r.code == 1 and "Traceback" not in r.stderr
+    assert r.err_lines == ["internal error: ZeroDivisionError: division by zero on purpose"]
+    m = manifest(_only_run(out))
+    assert m["status"] == "failed" and m["error"]["type"] == "ZeroDivisionError"
+    assert "ZeroDivisionError" in m["error"]["traceback"]
+
+
+def test_failed_run_is_shown_as_failed(tmp_path, monkeypatch):
+    _patch_analytic(monkeypatch, run=_boom_numerics)
+    out = tmp_path / "runs"
+    run_main("run", SMALL_SPEC, "--out", out, "-q")
+    run_dir = _only_run(out)
+    listing = run_main("runs", "--out", out)
+    assert listing.code == 0
+    row = next(line for line in listing.out_lines if run_dir.name in line)
+    assert " failed " in row
+    shown = run_main("show", "latest", "--out", out)
+    assert shown.code == 0
+    assert "  error in stage analytic: leaf spring has no active length left at q_m = 1" in shown.out_lines
+    assert runs.previous_run(out, "small-pnsa") is None  # a failed run never counts as a complete one
+
+
+# ----------------------------------------------------------------------------------------------
+# Concurrent runs, same-second runs, interrupted runs
+
+
+@pytest.mark.slow
+def test_two_runs_at_once_into_one_folder_both_complete(tmp_path, paper_runs):
+    out = tmp_path / "runs"
+    # Both reuse the session cache (a cold pair costs ~20 s on a loaded 2-core machine); what races
+    # here is the run id, the temporary folders and their renaming into one runs folder.
+    cmd = [sys.executable, "-m", "pnsa_cli.cli", "run", str(SMALL_SPEC), "--out", str(out), "-q", "--cache", str(paper_runs.cache)]
+    env = {"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin", "COLUMNS": "200"}
+    procs = [subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    results = [p.communicate(timeout=120) + (p.returncode,) for p in procs]
+    for stdout, stderr, code in results:
+        assert code == 0, stderr
+    dirs = sorted(p for p in out.iterdir() if not p.name.startswith("."))
+    assert len(dirs) == 2
+    assert {manifest(d)["run_id"] for d in dirs} == {d.name for d in dirs}
+    assert all(manifest(d)["status"] == "complete" for d in dirs)
+    assert all(s["cache"] == "hit" for d in dirs for s in manifest(d)["stages"].values())
+    assert not list(out.glob(".tmp-*"))
+
+
+@pytest.fixture
+def frozen_clock(monkeypatch):
+    t = datetime(2030, 1, 2, 3, 4, 5, tzinfo=UTC)
+    monkeypatch.setattr(runs, "utc_now", lambda: t)
+    return t
+
+
+def test_same_spec_same_second_gets_distinct_ids(tmp_path, paper_runs, frozen_clock):
+    out = tmp_path / "runs"
+    spec = load_spec(SMALL_SPEC, None)
+    first = run_spec(spec, out, cache_dir=paper_runs.cache)
+    second = run_spec(spec, out, cache_dir=paper_runs.cache)
+    assert second.run_id == f"{first.run_id}_2"
+    assert manifest(second.run_dir)["run_id"] == second.run_id == second.run_dir.name
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="runner.py publishes the _2 id after metrics.parquet, the stage tables and report.html were written "
+    "with the original id, so a same-second second run's Parquet metadata and report name the first run",
+)
+def test_renamed_run_stamps_its_own_id_everywhere(tmp_path, paper_runs, frozen_clock):
+    out = tmp_path / "runs"
+    spec = load_spec(SMALL_SPEC, None)
+    run_spec(spec, out, cache_dir=paper_runs.cache)
+    second = run_spec(spec, out, cache_dir=paper_runs.cache)
+    ids = {p.name: pq.read_schema(p).metadata[b"pnsa.run_id"].decode() for p in second.run_dir.rglob("*.parquet")}
+    assert ids and set(ids.values()) == {second.run_id}, ids
+    assert f"<title>pnsa {second.run_id}</title>" in (second.run_dir / "report.html").read_text()
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="runs.py all_runs sorts by (started, run_id) with 1-s timestamps, so among runs started in the same "
+    "second `latest` is the one with the alphabetically last spec hash, not the one started last",
+)
+def test_latest_is_the_last_started_run_even_within_one_second(tmp_path, paper_runs, frozen_clock):
+    out = tmp_path / "runs"
+    specs = [load_spec(SMALL_SPEC, None), load_spec(SMALL_SPEC, ["actuator.cam.k_c=25000"])]
+    ids = [runs.new_run_id(frozen_clock, s.name, s.model_dump(mode="json")) for s in specs]
+    specs.sort(key=lambda s: runs.new_run_id(frozen_clock, s.name, s.model_dump(mode="json")), reverse=True)
+    assert len(set(ids)) == 2
+    run_spec(specs[0], out, cache_dir=paper_runs.cache)
+    last = run_spec(specs[1], out, cache_dir=paper_runs.cache)  # started last, smaller id
+    assert runs.resolve("latest", out) == last.run_dir
+
+
+def test_interrupted_run_folder_is_not_a_run(tmp_path, paper_runs):
+    out = tmp_path / "runs"
+    out.mkdir()
+    real = out / paper_runs.base.name
+    shutil.copytree(paper_runs.base, real)
+    # what a killed process leaves: a hidden temporary folder, even one whose manifest looks complete
+    tmp_run = out / f".tmp-20991231T235959Z_small-pnsa_deadbeef-abc123"
+    shutil.copytree(paper_runs.base, tmp_run)
+    assert manifest(tmp_run)["status"] == "complete"
+    assert [d for d, _ in runs.all_runs(out)] == [real]
+    assert runs.resolve("latest", out) == real
+    with pytest.raises(Exception, match="no such run"):
+        runs.resolve("20991231", out)
+    listing = run_main("runs", "--out", out)
+    assert listing.code == 0
+    assert f"1 incomplete run folder(s) (interrupted, never published): {tmp_run.name}" in listing.out_lines
+    assert sum(real.name in line for line in listing.out_lines) == 1
+    assert not any(".tmp-" in line for line in listing.out_lines if "incomplete" not in line)
+
+
+def _interrupted(spec, inputs, progress):
+    raise KeyboardInterrupt("signal 15")  # what main's SIGTERM handler raises
+
+
+def test_keyboard_interrupt_in_a_stage_publishes_a_failed_run(tmp_path, monkeypatch):
+    _patch_analytic(monkeypatch, run=_interrupted)
+    out = tmp_path / "runs"
+    r = run_main("run", SMALL_SPEC, "--out", out, "-q")
+    assert r.code != 0 and "Traceback" not in r.stderr
+    m = manifest(_only_run(out))
+    assert m["status"] == "failed" and m["error"]["type"] == "KeyboardInterrupt" and m["error"]["stage"] == "analytic"
+    assert cache_entries(out / ".cache") == []
+    assert not list(out.glob(".tmp-*"))
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="cli.py main(): with standalone_mode=False click turns KeyboardInterrupt into Abort, so the "
+    "`except KeyboardInterrupt` branch never runs; Ctrl-C/SIGTERM exit 1 with a blank line, not 130 'interrupted'",
+)
+def test_keyboard_interrupt_exits_130_saying_interrupted(tmp_path, monkeypatch):
+    _patch_analytic(monkeypatch, run=_interrupted)
+    r = run_main("run", SMALL_SPEC, "--out", tmp_path / "runs", "-q")
+    assert (r.code, r.err_lines[:1]) == (130, ["interrupted"])
