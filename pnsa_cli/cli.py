@@ -263,13 +263,12 @@ def main() -> None:
         for note in getattr(exc, "__notes__", []):
             err_console.print(note, markup=False, highlight=False)
         sys.exit(1)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, typer.Abort):
+        # with standalone_mode=False click re-raises Ctrl-C (and our SIGTERM handler's) as Abort
         err_console.print("interrupted", markup=False)
         sys.exit(130)
     except typer.Exit as exc:
         sys.exit(exc.exit_code)
-    except (typer.Abort, EOFError):
-        sys.exit(1)
     except Exception as exc:  # noqa: BLE001 - last line of defence: one line, never a traceback
         import click
 

@@ -12,7 +12,7 @@ import math
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator
 from pydantic.fields import FieldInfo
 
 from pnsa_cli.errors import SpecError
@@ -25,10 +25,26 @@ def quantity(unit: str, description: str, default: Any = ..., **constraints: Any
     return Field(default, description=f"{description} [{unit}]", json_schema_extra={"unit": unit}, **constraints)
 
 
+def count(description: str, default: Any = ..., **constraints: Any) -> Any:
+    """An integer spec field (a number of points, intervals, iterations): dimensionless, unit [1]."""
+    return quantity("1", description, default, **constraints)
+
+
 class Section(BaseModel):
-    """Every spec section rejects unknown keys and non-finite numbers."""
+    """Every spec section rejects unknown keys, non-finite numbers, and booleans where a number is due."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True, frozen=True)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_bool_for_numbers(cls, value: Any, info: ValidationInfo) -> Any:
+        # YAML reads yes/no/on/off/true as booleans, and pydantic would take them as 1.0 and 0.0.
+        if isinstance(value, bool) and info.field_name is not None:
+            annotation = cls.model_fields[info.field_name].annotation
+            if annotation in (float, int):
+                want = "an integer" if annotation is int else "a number"
+                raise ValueError(f"must be {want}{_unit(cls.model_fields[info.field_name])} (got {value!r})")
+        return value
 
 
 class LeafSpring(Section):
@@ -75,10 +91,10 @@ class MinimalModel(Section):
 class Analytic(Section):
     """Settings of the analytic (small-deflection) PNSA stage (Braun 2018, Sections III-IV)."""
 
-    q_m_points: int = Field(101, description="Slider positions in the stiffness table over [0, q_m_max]", ge=3, le=100_001)
+    q_m_points: int = count("Slider positions in the stiffness table over [0, q_m_max]", 101, ge=3, le=100_001)
     q_m_max: float = quantity("1", "Largest slider position tabulated (the stiffness diverges at 1)", 0.95, gt=0, lt=1)
     q_max: float = quantity("rad", "Half-range of output deflection in the torque curves", 0.5, gt=0, le=math.pi / 2)
-    q_points: int = Field(121, description="Deflection points per torque curve", ge=3, le=100_001)
+    q_points: int = count("Deflection points per torque curve", 121, ge=3, le=100_001)
     q_m_curves: list[Annotated[float, Field(ge=0, lt=1)]] = Field(
         default_factory=lambda: [0.0, 0.2, 0.4, 0.6, 0.8],
         description="Slider positions of the torque-deflection family [1]",
@@ -111,19 +127,6 @@ class Spec(Section):
     )
     actuator: Actuator | None = None
     analytic: Analytic | None = None
-
-    @model_validator(mode="after")
-    def _sections_have_what_they_need(self) -> Spec:
-        if self.analytic is not None and self.actuator is None:
-            raise ValueError("actuator: required field is missing (the analytic stage models this actuator)")
-        return self
-
-    @model_validator(mode="after")
-    def _notes_name_real_fields(self) -> Spec:
-        for path in self.notes:
-            if lookup_field(type(self), path.split(".")) is None:
-                raise ValueError(f"notes: '{path}' is not a spec field")
-        return self
 
 
 # ----------------------------------------------------------------------------------------------
@@ -160,6 +163,14 @@ def _unit(info: FieldInfo | None) -> str:
     return "" if unit in ("", "1") else f" {unit}"
 
 
+def _short(value: Any) -> str:
+    """repr of a bad input, bounded: a list or mapping is described, never expanded."""
+    if isinstance(value, dict | list | tuple):
+        return f"a {type(value).__name__} of {len(value)} item(s)"
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 def _num(value: Any) -> str:
     return f"{value:g}" if isinstance(value, float) else str(value)
 
@@ -189,30 +200,50 @@ def _message(err: dict[str, Any], model: type[BaseModel]) -> tuple[str, str]:
     }
     if kind in bounds:
         op, key = bounds[kind]
-        return path, f"must be {op} {_num(ctx.get(key))}{unit} (got {got!r})"
+        return path, f"must be {op} {_num(ctx.get(key))}{unit} (got {_short(got)})"
     if kind == "finite_number":
-        return path, f"must be a finite number (got {got!r})"
+        return path, f"must be a finite number (got {_short(got)})"
     if kind in ("float_parsing", "float_type", "int_parsing", "int_type", "int_from_float"):
         want = "an integer" if kind.startswith("int") else "a number"
-        return path, f"must be {want}{unit} (got {got!r})"
+        return path, f"must be {want}{unit} (got {_short(got)})"
     if kind == "value_error":
         text = str(ctx.get("error", err["msg"]))
         if ": " in text and not path:
             head, tail = text.split(": ", 1)
             return head, tail
         return path, text
-    return path, f"{err['msg'][0].lower()}{err['msg'][1:]} (got {got!r})" if got is not None else err["msg"]
+    msg = err["msg"]
+    return path, f"{msg[0].lower()}{msg[1:]} (got {_short(got)})" if got is not None else msg
+
+
+def cross_checks(data: dict[str, Any]) -> list[tuple[str, str]]:
+    """Problems that involve more than one field, found on the raw data so they are reported together
+    with the field problems (pydantic runs model validators only once every field is valid)."""
+    problems: list[tuple[str, str]] = []
+    misspelled_section = any(k not in Spec.model_fields for k in data)  # its own line says so already
+    if data.get("analytic") is not None and data.get("actuator") is None and not misspelled_section:
+        problems.append(("actuator", "required field is missing (the analytic stage models this actuator)"))
+    notes = data.get("notes")
+    if isinstance(notes, dict):
+        for path in notes:
+            if not isinstance(path, str) or lookup_field(Spec, path.split(".")) is None:
+                problems.append(("notes", f"'{path}' is not a spec field"))
+    return problems
 
 
 def parse(data: Any) -> Spec:
     """Validate a plain dict as a Spec; raise SpecError with every problem, one per field path."""
     if not isinstance(data, dict):
         raise SpecError([("", f"a spec must be a mapping of sections, got {type(data).__name__}")])
+    problems = cross_checks(data)
     try:
-        return Spec.model_validate(data)
+        spec = Spec.model_validate(data)
     except ValidationError as exc:
-        problems = [_message(e, Spec) for e in exc.errors(include_url=False)]
-        raise SpecError(sorted(set(problems), key=problems.index)) from None
+        problems += [_message(e, Spec) for e in exc.errors(include_url=False)]
+        spec = None
+    if problems:
+        raise SpecError(sorted(set(problems), key=problems.index))
+    return spec
 
 
 def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:

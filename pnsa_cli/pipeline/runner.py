@@ -113,10 +113,9 @@ def run_spec(
     cache = store.Cache(cache_dir or default_cache(out))
     resolved = resolved_dict(spec)
     started = runs.utc_now()
-    run_id = runs.new_run_id(started, name or spec.name, resolved)
     selected = graph.select(spec)
     previous = runs.previous_run(out, spec.name)
-    tmp = store.new_temp_run_dir(out, run_id)
+    tmp, run_id = store.reserve_run_dir(out, runs.new_run_id(started, name or spec.name, resolved))
     manifest: dict[str, Any] = {
         "run_id": run_id,
         "spec_name": spec.name,
@@ -200,18 +199,12 @@ def run_spec(
             manifest["stages"][current] = {"status": "failed", "error": manifest["error"]["message"]}
         try:
             store.write_json(tmp / "manifest.json", manifest)
-            final, final_id = store.publish_run_dir(tmp, out, run_id)
-            manifest["run_id"] = final_id
-            store.write_json(final / "manifest.json", manifest)
+            final = store.publish_run_dir(tmp, out, run_id)
             exc.add_note(f"run folder (status failed): {final}")
         except (OSError, StoreError):
             pass
         raise
-    final, final_id = store.publish_run_dir(tmp, out, run_id)
-    if final_id != run_id:
-        manifest["run_id"] = final_id
-        store.write_json(final / "manifest.json", manifest)
-    summary.run_dir, summary.run_id, summary.status = final, final_id, "complete"
+    summary.run_dir, summary.status = store.publish_run_dir(tmp, out, run_id), "complete"
     return summary
 
 

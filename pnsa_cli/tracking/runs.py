@@ -27,7 +27,8 @@ def utc_now() -> datetime:
 
 
 def iso(t: datetime) -> str:
-    return t.isoformat(timespec="seconds").replace("+00:00", "Z")
+    """UTC time to the microsecond, so runs started within one second still sort in start order."""
+    return t.isoformat(timespec="microseconds").replace("+00:00", "Z")
 
 
 def spec_hash(resolved: dict[str, Any]) -> str:

@@ -29,7 +29,7 @@ import yaml
 from pnsa_cli.errors import SpecError, StoreError
 
 MAX_SPEC_BYTES = 1_000_000
-MAX_SPEC_NODES = 100_000
+MAX_SPEC_NODES = 100_000  # expanded YAML nodes; a real spec has a few hundred
 
 
 # ----------------------------------------------------------------------------------------------
@@ -80,35 +80,61 @@ class StageOutput:
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """Safe YAML loader that rejects duplicate keys and counts nodes (anchors can expand a small file)."""
-
-    nodes_seen = 0
+    """Safe YAML loader (no Python tags) that rejects duplicate keys."""
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:  # type: ignore[override]
         keys: set[Any] = set()
         for key_node, _ in node.value:
             key = self.construct_object(key_node, deep=deep)
             if key in keys:
-                raise yaml.constructor.ConstructorError(
-                    None, None, f"duplicate key '{key}'", key_node.start_mark
-                )
+                raise yaml.constructor.ConstructorError(None, None, f"duplicate key '{key}'", key_node.start_mark)
             keys.add(key)
         return super().construct_mapping(node, deep=deep)
 
-    def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:  # type: ignore[override]
-        type(self).nodes_seen += 1
-        if type(self).nodes_seen > MAX_SPEC_NODES:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"spec expands to more than {MAX_SPEC_NODES} YAML nodes (anchor/alias bomb?)", node.start_mark
-            )
-        return super().construct_object(node, deep=deep)
+
+def _expanded_size(node: yaml.Node, limit: int) -> int:
+    """Node count of the document once every alias is expanded, computed without expanding it.
+
+    Aliases share composed nodes, so a 600-byte 'billion laughs' file composes to ~100 nodes but
+    expands to 9^9; memoising the size per node object counts the expansion in linear time.
+    """
+    sizes: dict[int, int] = {}
+    open_nodes: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(node, False)]
+    while stack:
+        current, children_done = stack.pop()
+        if id(current) in sizes:
+            continue
+        if isinstance(current, yaml.SequenceNode):
+            children = list(current.value)
+        elif isinstance(current, yaml.MappingNode):
+            children = [n for pair in current.value for n in pair]
+        else:
+            children = []
+        if children_done or not children:
+            total = 1 + sum(sizes.get(id(c), 0) for c in children)
+            sizes[id(current)] = min(total, limit + 1)
+            open_nodes.discard(id(current))
+        elif id(current) in open_nodes:
+            return limit + 1  # an alias inside its own anchor: infinite expansion
+        else:
+            open_nodes.add(id(current))
+            stack.append((current, True))
+            stack.extend((c, False) for c in children if id(c) not in sizes)
+    return sizes[id(node)]
 
 
 def parse_spec_text(text: str, source: str = "spec") -> Any:
-    """Parse YAML text safely: no Python tags, no duplicate keys, bounded size and expansion."""
-    _UniqueKeyLoader.nodes_seen = 0
+    """Parse YAML text safely: no Python tags, no duplicate keys, bounded alias expansion."""
+    loader = _UniqueKeyLoader(text)
     try:
-        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - SafeLoader subclass
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        size = _expanded_size(node, MAX_SPEC_NODES)
+        if size > MAX_SPEC_NODES:
+            raise SpecError([("", f"{source}: expands to more than {MAX_SPEC_NODES} YAML nodes through anchors and aliases")])
+        return loader.construct_document(node)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
@@ -118,6 +144,8 @@ def parse_spec_text(text: str, source: str = "spec") -> Any:
         raise SpecError([("", f"{source}: invalid YAML: {exc}")]) from None
     except RecursionError:
         raise SpecError([("", f"{source}: YAML nesting too deep")]) from None
+    finally:
+        loader.dispose()
 
 
 def read_spec_file(path: str | Path) -> dict[str, Any]:
@@ -396,29 +424,43 @@ class Cache:
 # Run folders
 
 
-def new_temp_run_dir(out: Path, run_id: str) -> Path:
+def reserve_run_dir(out: Path, run_id: str) -> tuple[Path, str]:
+    """Claim a free run id and create its temporary folder ``<out>/.tmp-<id>``.
+
+    The temporary folder is the claim: mkdir is atomic, and a run holds either ``.tmp-<id>`` or
+    (after publishing, by an atomic rename) ``<id>`` at every moment, so two processes can never get
+    the same id. A taken id gets a suffix: ``<id>_2``, ``<id>_3``, ...
+    """
     try:
         out.mkdir(parents=True, exist_ok=True)
-        path = out / f".tmp-{run_id}-{uuid.uuid4().hex[:6]}"
-        path.mkdir()
-        return path
     except OSError as exc:
-        raise StoreError(f"cannot create a run folder in {out}: {exc.strerror or exc}") from None
-
-
-def publish_run_dir(tmp: Path, out: Path, run_id: str) -> tuple[Path, str]:
-    """Rename a finished temporary run folder into place under a free id (suffix _2, _3, ... if taken)."""
-    candidate, n = run_id, 1
+        raise StoreError(f"cannot create the runs folder {out}: {exc.strerror or exc}") from None
+    n = 1
     while True:
-        target = out / candidate
+        candidate = run_id if n == 1 else f"{run_id}_{n}"
+        tmp = out / f".tmp-{candidate}"
         try:
-            os.rename(tmp, target)
-            return target, candidate
-        except OSError as exc:
-            if not target.exists():
-                raise StoreError(f"cannot move the run into {target}: {exc.strerror or exc}") from None
+            tmp.mkdir()
+        except FileExistsError:
             n += 1
-            candidate = f"{run_id}_{n}"
+            continue
+        except OSError as exc:
+            raise StoreError(f"cannot create a run folder in {out}: {exc.strerror or exc}") from None
+        if (out / candidate).exists():
+            tmp.rmdir()
+            n += 1
+            continue
+        return tmp, candidate
+
+
+def publish_run_dir(tmp: Path, out: Path, run_id: str) -> Path:
+    """Rename a finished (or failed) temporary run folder to its reserved id."""
+    target = out / run_id
+    try:
+        os.rename(tmp, target)
+    except OSError as exc:
+        raise StoreError(f"cannot move the run into {target}: {exc.strerror or exc}") from None
+    return target
 
 
 def list_run_dirs(out: Path) -> list[Path]:
