@@ -12,7 +12,7 @@ PARAMS = dict(L0=0.077, E=200e9, I=11.6e-12, k_e=1360.0, F_e0=70.0, a=0.03, e=0.
 UNK = [Unknown("a", 0.005, 0.2, 0.05), Unknown("e", 0.0, 1.0, 0.1)]
 
 
-@pytest.mark.parametrize("model", ["analytic", "exact"])
+@pytest.mark.parametrize("model", ["analytic", pytest.param("exact", marks=pytest.mark.slow)])
 def test_recovers_known_geometry_from_synthetic_targets(model):
     truth = dict(PARAMS, a=0.035, e=0.06)
     names = ["k_a_origin_qm_zero", "q_m0"]
@@ -50,6 +50,7 @@ def test_registry_and_bad_names():
     assert np.all(k > 0) and r.achieved < -3.0  # the negative cam term steepens the power law
 
 
+@pytest.mark.slow
 def test_datasheet_consistency():
     p = cf.LeafParams(0.077, 200e9, 11.6e-12, 1360.0, 70.0, 0.03, 0.02)
     c = cf.CamParams(0.016, 0.006, 21900.0)

@@ -54,6 +54,7 @@ def test_origin_stiffness_closed_forms_and_q_m0():
     assert eqm.q_m0_exact(m) < q_m0(PROTO, CAM)
 
 
+@pytest.mark.slow
 def test_equilibrium_counts_three_below_one_above():
     m = CompositeModel(SUPER, CAM)
     qm0 = eqm.q_m0_exact(m)
@@ -71,6 +72,7 @@ def test_equilibrium_counts_three_below_one_above():
     assert es.q_eq_max == pytest.approx(np.max(np.abs(es.q_star[es.stable])))
 
 
+@pytest.mark.slow
 def test_imperfection_and_unilateral_stop_pick_one_branch():
     m = CompositeModel(SUPER, CAM, tau_0=0.05)
     es = eqm.equilibria(m, np.array([0.0]), q_max=1.5, n_q=61)
