@@ -1,0 +1,300 @@
+"""Where sweep points run: in this process, on a local process pool, or on a Dask distributed cluster.
+
+Every executor runs the same function, `run_point`, which is one ordinary `run_spec` run (its own run
+folder, manifest and cache use) with no console, and returns a picklable `PointResult`. A point that
+fails (NumericsError, any exception in a stage) comes back as a failed result with its error; it
+never stops the other points. Executors yield results as points finish, so the parent process owns
+the one progress bar and the sweep folder.
+
+Process-pool workers are forked once the parent has imported pnsa (so a worker starts in
+milliseconds) and ignore SIGINT: Ctrl-C is handled by the parent, which cancels queued points and
+terminates the workers. A point killed mid-run leaves only a hidden ``.tmp-*`` folder, never a run.
+The Dask executor uses `distributed` as it is (a scheduler address, or a LocalCluster); points
+must see the same runs folder, so on a real cluster ``--out`` has to be a shared file system.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing as mp
+import os
+import signal
+import time
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pnsa_cli.tolerances import SWEEP_DASK_CONNECT_TIMEOUT_S
+
+
+@dataclass(frozen=True)
+class PointTask:
+    """One point to run: its index, the spec data with the point's values set, and where runs go."""
+
+    index: int
+    data: dict[str, Any]
+    out: str
+    name: str
+    spec_source: str = ""
+    cache_dir: str | None = None
+    force: bool = False
+
+
+@dataclass(frozen=True)
+class PointResult:
+    """How one point went.
+
+    status      -- "complete" or "failed"
+    run_id/run_dir -- the point's run (a failed run folder too, when the runner published one)
+    cached      -- every stage was a cache hit (nothing was recomputed)
+    stage_cache -- stage name -> "hit" | "miss"
+    metrics     -- (stage, metric, value, unit) of every scalar metric of the run
+    seconds     -- wall time of the point in its worker [s]
+    """
+
+    index: int
+    status: str
+    run_id: str | None = None
+    run_dir: str | None = None
+    error: str | None = None
+    error_type: str | None = None
+    cached: bool = False
+    stage_cache: dict[str, str] = field(default_factory=dict)
+    metrics: tuple[tuple[str, str, float, str], ...] = ()
+    seconds: float = 0.0
+
+
+def run_point(task: PointTask) -> PointResult:
+    """Run one point as an ordinary run; every failure becomes a failed PointResult."""
+    from pnsa_cli.errors import PnsaError
+    from pnsa_cli.pipeline.runner import run_spec
+    from pnsa_cli.spec import parse
+    from pnsa_cli.tracking import store
+
+    t0 = time.perf_counter()
+    try:
+        spec = parse(task.data)
+        summary = run_spec(
+            spec,
+            Path(task.out),
+            cache_dir=Path(task.cache_dir) if task.cache_dir else None,
+            force=task.force,
+            name=task.name,
+            console=None,
+            spec_source=task.spec_source,
+        )
+    except Exception as exc:  # noqa: BLE001 - a failed point is recorded, never raised
+        run_dir = None
+        for note in getattr(exc, "__notes__", []):
+            if note.startswith("run folder (status failed): "):
+                run_dir = note.split(": ", 1)[1]
+        message = str(exc) or type(exc).__name__
+        if not isinstance(exc, PnsaError):
+            message = f"{type(exc).__name__}: {message}"
+        return PointResult(
+            task.index,
+            "failed",
+            run_id=Path(run_dir).name if run_dir else None,
+            run_dir=run_dir,
+            error=message,
+            error_type=type(exc).__name__,
+            seconds=time.perf_counter() - t0,
+        )
+    metrics: tuple[tuple[str, str, float, str], ...] = ()
+    metrics_file = summary.run_dir / "metrics.parquet"
+    if metrics_file.is_file():
+        frame = store.read_metrics(metrics_file)
+        metrics = tuple(
+            (str(r.stage), str(r.metric), float(r.value), str(r.unit)) for r in frame.itertuples(index=False)
+        )
+    stage_cache = {s["stage"]: s["cache"] for s in summary.stages}
+    return PointResult(
+        task.index,
+        "complete",
+        run_id=summary.run_id,
+        run_dir=str(summary.run_dir),
+        cached=bool(stage_cache) and all(v == "hit" for v in stage_cache.values()),
+        stage_cache=stage_cache,
+        metrics=metrics,
+        seconds=time.perf_counter() - t0,
+    )
+
+
+def _lost(task: PointTask, exc: BaseException) -> PointResult:
+    """A point whose worker died or was lost: failed, with the reason."""
+    return PointResult(
+        task.index, "failed", error=f"worker lost: {type(exc).__name__}: {exc}", error_type=type(exc).__name__
+    )
+
+
+class InProcessExecutor:
+    """Points one after another in this process (one worker; the simplest to debug)."""
+
+    kind = "in-process"
+
+    def __init__(self) -> None:
+        self.workers = 1
+
+    def __enter__(self) -> InProcessExecutor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def describe(self) -> dict[str, Any]:
+        return {"kind": self.kind, "workers": 1}
+
+    def run(self, tasks: Iterable[PointTask]) -> Iterator[PointResult]:
+        for task in tasks:
+            yield run_point(task)
+
+
+def _worker_init() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class ProcessPoolExecutor:
+    """Points on a local pool of worker processes (concurrent.futures)."""
+
+    kind = "process-pool"
+
+    def __init__(self, workers: int):
+        if workers < 1:
+            raise ValueError(f"workers must be >= 1 (got {workers})")
+        self.workers = workers
+        methods = mp.get_all_start_methods()
+        # fork: workers inherit the imported pipeline and start at once; created before the
+        # progress bar's thread exists (see __enter__).
+        self._context = mp.get_context("fork" if "fork" in methods else "spawn")
+        self._pool: cf.ProcessPoolExecutor | None = None
+
+    def describe(self) -> dict[str, Any]:
+        return {"kind": self.kind, "workers": self.workers, "start_method": self._context.get_start_method()}
+
+    def __enter__(self) -> ProcessPoolExecutor:
+        import pnsa_cli.pipeline.runner  # noqa: F401 - imported before forking, so workers have it
+
+        self._pool = cf.ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_worker_init)
+        # Start every worker now (fork starts them all on the first submit), before any thread.
+        for f in [self._pool.submit(os.getpid) for _ in range(self.workers)]:
+            f.result()
+        return self
+
+    def __exit__(self, exc_type: object, *exc: object) -> None:
+        if self._pool is None:
+            return
+        if exc_type is None:
+            self._pool.shutdown(wait=True)
+        else:
+            self.terminate()
+        self._pool = None
+
+    def terminate(self) -> None:
+        """Cancel queued points and stop the workers now (Ctrl-C, error in the parent)."""
+        pool = self._pool
+        if pool is None:
+            return
+        pool.shutdown(wait=False, cancel_futures=True)
+        # concurrent.futures has no public way to stop a running task; its processes are in _processes.
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            if proc.is_alive():
+                proc.terminate()
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            proc.join(timeout=5)
+
+    def run(self, tasks: Iterable[PointTask]) -> Iterator[PointResult]:
+        if self._pool is None:
+            raise RuntimeError("use the executor as a context manager")
+        futures = {self._pool.submit(run_point, t): t for t in tasks}
+        for fut in cf.as_completed(futures):
+            try:
+                yield fut.result()
+            except cf.process.BrokenProcessPool as exc:
+                yield _lost(futures[fut], exc)
+
+
+class DaskExecutor:
+    """Points on a Dask distributed cluster: an existing scheduler, or a LocalCluster started here.
+
+    address   -- scheduler address such as tcp://host:8786; None starts a LocalCluster
+    workers   -- LocalCluster workers (one thread each)
+    processes -- LocalCluster workers as processes (True) or threads of this process (False)
+    """
+
+    kind = "dask"
+
+    def __init__(self, address: str | None = None, workers: int = 2, processes: bool = True):
+        if workers < 1:
+            raise ValueError(f"workers must be >= 1 (got {workers})")
+        self.address = address
+        self.workers = workers
+        self.processes = processes
+        self._cluster: Any = None
+        self._client: Any = None
+        self._futures: list[Any] = []
+
+    def describe(self) -> dict[str, Any]:
+        if self.address:
+            return {"kind": self.kind, "scheduler": self.address}
+        return {"kind": self.kind, "scheduler": "local", "workers": self.workers, "processes": self.processes}
+
+    def __enter__(self) -> DaskExecutor:
+        import logging
+
+        from distributed import Client, LocalCluster
+
+        from pnsa_cli.errors import PnsaError
+
+        try:
+            if self.address:
+                self._client = Client(self.address, timeout=f"{SWEEP_DASK_CONNECT_TIMEOUT_S}s")
+            else:
+                self._cluster = LocalCluster(
+                    n_workers=self.workers,
+                    threads_per_worker=1,
+                    processes=self.processes,
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                )
+                self._client = Client(self._cluster, timeout=f"{SWEEP_DASK_CONNECT_TIMEOUT_S}s")
+        except (OSError, TimeoutError) as exc:
+            self.__exit__(None)
+            where = self.address or "a local cluster"
+            raise PnsaError(f"cannot connect to the Dask scheduler at {where}: {exc}") from None
+        return self
+
+    def __exit__(self, exc_type: object, *exc: object) -> None:
+        if self._client is not None:
+            if exc_type is not None and self._futures:
+                self._client.cancel(self._futures)
+            self._client.close()
+            self._client = None
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+    def run(self, tasks: Iterable[PointTask]) -> Iterator[PointResult]:
+        from distributed import as_completed
+
+        if self._client is None:
+            raise RuntimeError("use the executor as a context manager")
+        tasks = list(tasks)
+        self._futures = self._client.map(
+            run_point, tasks, pure=False, key=[f"pnsa-point-{t.index}-{os.getpid()}-{time.time_ns()}" for t in tasks]
+        )
+        by_key = {f.key: t for f, t in zip(self._futures, tasks, strict=True)}
+        for fut in as_completed(self._futures):
+            try:
+                yield fut.result()
+            except Exception as exc:  # noqa: BLE001 - KilledWorker, lost connection: that point failed
+                yield _lost(by_key[fut.key], exc)
+
+
+def make_executor(workers: int, scheduler: str | None = None, dask_processes: bool = True):
+    """In-process for 1 worker, a process pool for more, Dask when a scheduler ("local" or an address) is given."""
+    if scheduler is not None:
+        return DaskExecutor(None if scheduler == "local" else scheduler, workers=workers, processes=dask_processes)
+    if workers <= 1:
+        return InProcessExecutor()
+    return ProcessPoolExecutor(workers)
