@@ -176,3 +176,18 @@ MECH_CAL_XTOL = 1e-10
 MECH_CAL_MAX_NFEV = 200
 MECH_CAL_N_Q = 41
 MECH_CAL_N_QM = 6
+
+# --- sweep (sweep/) ----------------------------------------------------------------------------
+# Largest number of points one sweep may have (the product of its group sizes): each point is a
+# run folder of its own, so a typo such as 1:2:10000 x 1:2:10000 is refused before anything runs.
+SWEEP_MAX_POINTS = 10_000
+# Range values start + (stop - start) i / (count - 1) are rounded to this many significant digits,
+# so 0.02:0.06:3 gives 0.04, not 0.039999999999999994: the same design from a list or a range has
+# the same spec hash and cache key. 15 digits changes a value by < 5e-16 relative (below a double's
+# spacing for most values), far below any physical tolerance.
+SWEEP_VALUE_SIG_DIGITS = 15
+# sweep.parquet is rewritten at most once per this many seconds while points complete (and always
+# at the end or on interruption), so a long sweep can be inspected without O(N^2) rewriting.
+SWEEP_TABLE_FLUSH_S = 1.0
+# Seconds to wait for a Dask scheduler to answer before the sweep fails with a one-line error.
+SWEEP_DASK_CONNECT_TIMEOUT_S = 30
