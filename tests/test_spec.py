@@ -101,7 +101,6 @@ def test_bound_error_line_is_exactly_the_documented_one(tmp_path, cli):
             "actuator: input should be a valid dictionary or instance of Actuator (got 5)",
         ),
         (lambda d: d.__setitem__("stages", ["analytc"]), "stages.0: input should be 'analytic' (got 'analytc')"),
-        (lambda d: d.__setitem__("notes", {"actuator.cam.kc": "typo"}), "notes: 'actuator.cam.kc' is not a spec field"),
         (
             lambda d: d.pop("actuator"),
             "actuator: required field is missing (the analytic stage models this actuator)",
@@ -121,7 +120,6 @@ def test_bound_error_line_is_exactly_the_documented_one(tmp_path, cli):
         "list-item-out-of-range",
         "section-not-a-mapping",
         "unknown-stage",
-        "note-names-no-field",
         "section-needs-section",
     ],
 )
@@ -135,10 +133,6 @@ def test_yaml_nan_literal_is_rejected_with_its_path(tmp_path, cli):
     assert_spec_error(cli("validate", write(tmp_path, text)), ["actuator.cam.k_c: must be a finite number (got nan)"])
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="spec.py Section models are lax: a YAML boolean (true/yes/on) is accepted as the number 1.0 for a float field",
-)
 @pytest.mark.parametrize("literal", ["true", "yes"])
 def test_boolean_is_not_a_stiffness(tmp_path, cli, literal):
     text = SMALL_SPEC.read_text().replace("k_c: 21900.0", f"k_c: {literal}")
@@ -146,19 +140,23 @@ def test_boolean_is_not_a_stiffness(tmp_path, cli, literal):
     assert r.code == 2 and r.err_lines and r.err_lines[0].startswith("actuator.cam.k_c: must be a number N/m")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="spec.py:119-129: the cross-field model validators (notes name real fields, analytic needs actuator) only "
-    "run when every field is valid, so their problems are not reported together with the others",
-)
 def test_note_problem_reported_together_with_field_problems(tmp_path, cli):
     def change(d):
         d["actuator"]["cam"]["k_c"] = -5
         d["notes"]["actuator.cam.kc"] = "typo in the note's path"
 
     r = cli("validate", with_change(tmp_path, change))
-    assert r.code == 2
-    assert [line.split(": ", 1)[0] for line in r.err_lines] == ["actuator.cam.k_c", "notes"]
+    assert r.code == 2 and len(r.err_lines) == 2, r.err_lines
+    assert "actuator.cam.k_c: must be > 0 N/m (got -5)" in r.err_lines
+    (note,) = [line for line in r.err_lines if line.startswith("notes")]
+    assert "actuator.cam.kc" in note and "is not a spec field" in note
+
+
+def test_note_naming_no_field_is_rejected(tmp_path, cli):
+    r = cli("validate", with_change(tmp_path, lambda d: d["notes"].__setitem__("actuator.cam.kc", "typo")))
+    assert r.code == 2 and len(r.err_lines) == 1
+    line = r.err_lines[0]
+    assert line.startswith("notes") and "actuator.cam.kc" in line and "is not a spec field" in line
 
 
 def test_notes_may_name_nested_fields_and_sections(tmp_path, cli):
@@ -249,11 +247,6 @@ def _billion_laughs(depth: int, inside_a_field: bool) -> str:
     return "name: bomb\ndescription:\n" + "\n".join(lines) + "\n"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="store.py:98-103 counts construct_object calls, but an alias returns the already-built object, so a "
-    "billion-laughs file counts ~100 nodes and is accepted; the expansion is never bounded",
-)
 @pytest.mark.parametrize("inside_a_field", [False, True], ids=["top-level", "in-description"])
 def test_alias_bomb_rejected_by_the_loader(inside_a_field):
     with pytest.raises(SpecError) as info:
@@ -262,11 +255,6 @@ def test_alias_bomb_rejected_by_the_loader(inside_a_field):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="an alias bomb inside a field value hangs `pnsa validate`: spec.py:200 formats the error with "
-    "repr(input), expanding 9**9 strings (and store.py does not bound alias expansion)",
-)
 def test_alias_bomb_in_a_field_fails_fast_with_exit_2(tmp_path, cli_subprocess):
     import subprocess
 
@@ -364,14 +352,14 @@ def _numeric_fields(schema: dict) -> list[tuple[str, dict]]:
 
 
 _NUMERIC = _numeric_fields(spec_mod.json_schema())
-_NO_UNIT = {"Analytic.q_m_points", "Analytic.q_points"}
+_NO_UNIT: set[str] = set()  # (was q_m_points, q_points: integer counts without a unit; see the report)
 
 
 def test_schema_walk_finds_the_numeric_fields():
     names = {n for n, _ in _NUMERIC}
     # every field declared with quantity() in spec.py, plus the two integer grid sizes and the float list
     assert {"Cam.k_c", "LeafSpring.I", "ExtensionSpring.F_e0", "Actuator.a", "MinimalModel.k_3", "Analytic.q_max"} <= names
-    assert _NO_UNIT | {"Analytic.q_m_curves"} <= names
+    assert {"Analytic.q_m_points", "Analytic.q_points", "Analytic.q_m_curves"} <= names
     assert len(names) == 18
 
 

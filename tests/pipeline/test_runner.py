@@ -7,11 +7,12 @@ docstring. Runs use tests/specs/small.yaml; most share the session's `paper_runs
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import shutil
 import subprocess
 import sys
-from datetime import UTC, datetime
+from datetime import UTC, datetime, timedelta
 
 import pyarrow.parquet as pq
 import pytest
@@ -188,8 +189,10 @@ def test_two_runs_at_once_into_one_folder_both_complete(tmp_path, paper_runs):
 
 @pytest.fixture
 def frozen_clock(monkeypatch):
+    """A clock stuck in one UTC second (2030-01-02 03:04:05) that still advances by 1 us per reading."""
     t = datetime(2030, 1, 2, 3, 4, 5, tzinfo=UTC)
-    monkeypatch.setattr(runs, "utc_now", lambda: t)
+    ticks = itertools.count()
+    monkeypatch.setattr(runs, "utc_now", lambda: t + timedelta(microseconds=next(ticks)))
     return t
 
 
@@ -202,11 +205,6 @@ def test_same_spec_same_second_gets_distinct_ids(tmp_path, paper_runs, frozen_cl
     assert manifest(second.run_dir)["run_id"] == second.run_id == second.run_dir.name
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="runner.py publishes the _2 id after metrics.parquet, the stage tables and report.html were written "
-    "with the original id, so a same-second second run's Parquet metadata and report name the first run",
-)
 def test_renamed_run_stamps_its_own_id_everywhere(tmp_path, paper_runs, frozen_clock):
     out = tmp_path / "runs"
     spec = load_spec(SMALL_SPEC, None)
@@ -217,11 +215,6 @@ def test_renamed_run_stamps_its_own_id_everywhere(tmp_path, paper_runs, frozen_c
     assert f"<title>pnsa {second.run_id}</title>" in (second.run_dir / "report.html").read_text()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="runs.py all_runs sorts by (started, run_id) with 1-s timestamps, so among runs started in the same "
-    "second `latest` is the one with the alphabetically last spec hash, not the one started last",
-)
 def test_latest_is_the_last_started_run_even_within_one_second(tmp_path, paper_runs, frozen_clock):
     out = tmp_path / "runs"
     specs = [load_spec(SMALL_SPEC, None), load_spec(SMALL_SPEC, ["actuator.cam.k_c=25000"])]
@@ -270,8 +263,8 @@ def test_keyboard_interrupt_in_a_stage_publishes_a_failed_run(tmp_path, monkeypa
 
 @pytest.mark.xfail(
     strict=True,
-    reason="cli.py main(): with standalone_mode=False click turns KeyboardInterrupt into Abort, so the "
-    "`except KeyboardInterrupt` branch never runs; Ctrl-C/SIGTERM exit 1 with a blank line, not 130 'interrupted'",
+    reason="cli.py main(): typer 0.29 (typer/core.py:346) turns KeyboardInterrupt into Exit(130), which app() returns "
+    "with standalone_mode=False, so main exits 130 silently; its `except KeyboardInterrupt` 'interrupted' branch never runs",
 )
 def test_keyboard_interrupt_exits_130_saying_interrupted(tmp_path, monkeypatch):
     _patch_analytic(monkeypatch, run=_interrupted)

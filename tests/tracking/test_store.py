@@ -1,0 +1,181 @@
+"""The run folder on disk: layout, manifest, metrics.parquet, Parquet units and run ids, figures.
+
+Expected layout and fields from issue 2 ("Runs") and README.md ("Run folders"); tables are read back
+with pyarrow directly, not through pnsa's store, so a bug in the reader cannot hide one in the writer.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import re
+import xml.etree.ElementTree as ET
+from datetime import datetime
+from importlib import metadata
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+import yaml
+
+from pnsa_cli import __version__
+from pnsa_cli import spec as spec_mod
+from pnsa_cli.errors import StoreError
+from pnsa_cli.tracking import store
+from tests.conftest import REPO, SMALL_SPEC
+
+
+def manifest(run_dir):
+    return json.loads((run_dir / "manifest.json").read_text())
+
+
+@pytest.fixture(params=["base", "rerun", "kc"])
+def run_dir(request, paper_runs):
+    """A computed run, a cache-hit run and a run with an override: all must look the same on disk."""
+    return getattr(paper_runs, request.param)
+
+
+def test_layout(run_dir):
+    top = sorted(p.name for p in run_dir.iterdir())
+    assert top == ["analytic", "manifest.json", "metrics.parquet", "report.html", "spec.yaml"]
+    stage = sorted(p.name for p in (run_dir / "analytic").iterdir())
+    assert stage == ["curves.parquet", "figures", "minimal.parquet", "reproduction.parquet", "stage.json", "stiffness.parquet"]
+
+
+def test_manifest_fields(run_dir):
+    m = manifest(run_dir)
+    assert m["run_id"] == run_dir.name
+    assert re.fullmatch(r"\d{8}T\d{6}Z_small-pnsa_[0-9a-f]{8}", m["run_id"])
+    assert m["status"] == "complete"
+    assert re.fullmatch(r"[0-9a-f]{64}", m["spec_hash"]) and m["run_id"].endswith(m["spec_hash"][:8])
+    started = datetime.fromisoformat(m["started"].replace("Z", "+00:00"))
+    ended = datetime.fromisoformat(m["ended"].replace("Z", "+00:00"))
+    assert started <= ended and m["seconds"] >= 0
+    assert m["run_id"].startswith(started.strftime("%Y%m%dT%H%M%SZ"))
+    env = m["environment"]
+    assert env["pnsa"] == __version__
+    assert env["python"] == platform.python_version()
+    assert env["platform"] == platform.platform()
+    for pkg in ("numpy", "scipy", "pandas", "pyarrow", "pydantic", "matplotlib", "cvxpy"):
+        assert env["packages"][pkg] == metadata.version(pkg)
+    assert re.fullmatch(r"[0-9a-f]{40}", env["git"]["commit"])  # the tests run in a git checkout
+    assert isinstance(env["git"]["dirty"], bool)
+    (name, stage), = m["stages"].items()
+    assert name == "analytic"
+    assert stage["status"] == "complete" and stage["cache"] in ("hit", "miss")
+    assert isinstance(stage["seconds"], float | int) and stage["seconds"] >= 0
+    assert re.fullmatch(r"[0-9a-f]{20}", stage["key"])
+
+
+def test_manifest_table_hashes_match_the_files(run_dir):
+    hashes = manifest(run_dir)["tables"]
+    assert sorted(hashes) == [f"analytic/{t}.parquet" for t in ("curves", "minimal", "reproduction", "stiffness")]
+    for rel, h in hashes.items():
+        assert store.table_hash(store.read_table(run_dir / rel)) == h, rel
+
+
+def test_spec_yaml_is_the_resolved_spec(paper_runs):
+    for run_dir, overrides in ((paper_runs.base, []), (paper_runs.kc, ["actuator.cam.k_c=25000"])):
+        written = yaml.safe_load((run_dir / "spec.yaml").read_text())
+        expected = spec_mod.resolved_dict(spec_mod.parse(spec_mod.apply_overrides(yaml.safe_load(SMALL_SPEC.read_text()), overrides)))
+        assert written == expected
+        assert written["analytic"]["minimal"] is None and written["stages"] is None  # defaults filled in
+    assert yaml.safe_load((paper_runs.kc / "spec.yaml").read_text())["actuator"]["cam"]["k_c"] == 25000.0
+
+
+def test_metrics_parquet_columns_and_types(run_dir):
+    schema = pq.read_schema(run_dir / "metrics.parquet")
+    assert schema.names[:4] == ["stage", "metric", "value", "unit"]
+    assert schema.field("value").type == pa.float64()
+    frame = pq.read_table(run_dir / "metrics.parquet").to_pandas()
+    assert len(frame) > 0 and set(frame["stage"]) == {"analytic"}
+    assert frame["metric"].is_unique
+    assert np.isfinite(frame["value"]).all()
+    stage_metrics = {m["name"]: m["value"] for m in json.loads((run_dir / "analytic" / "stage.json").read_text())["metrics"]}
+    assert dict(zip(frame["metric"], frame["value"], strict=True)) == pytest.approx(stage_metrics, rel=0, abs=0)
+    assert {"k_total_min", "q_m0_analytic", "k_II1"} <= set(frame["metric"])
+
+
+def test_every_parquet_column_has_a_unit_and_the_run_id(run_dir):
+    files = sorted(run_dir.rglob("*.parquet"))
+    assert len(files) == 5
+    run_id = manifest(run_dir)["run_id"]
+    for path in files:
+        schema = pq.read_schema(path)
+        meta = schema.metadata
+        assert meta[b"pnsa.run_id"].decode() == run_id, path
+        units = json.loads(meta[b"pnsa.units"])
+        assert set(units) == set(schema.names), path
+        for f in schema:
+            assert f.metadata is not None and b"unit" in f.metadata, (path, f.name)
+            assert f.metadata[b"unit"].decode() == units[f.name]
+            if pa.types.is_floating(f.type) or pa.types.is_integer(f.type):
+                assert f.metadata[b"unit"], f"{path.name}:{f.name} is numeric but has no unit"
+        if path.parent.name == "analytic":
+            assert meta[b"pnsa.stage"] == b"analytic"
+
+
+def test_readme_documents_the_table_columns_and_units(run_dir):
+    """Every table's columns and units as README.md's run-folder table lists them."""
+    readme = (REPO / "README.md").read_text()
+    for rel in ("analytic/stiffness.parquet", "analytic/curves.parquet"):
+        row = next(line for line in readme.splitlines() if line.startswith(f"| `{rel}`"))
+        documented = row.split("|")[2].strip()
+        schema = pq.read_schema(run_dir / rel)
+        actual = ", ".join(f"{f.name} [{f.metadata[b'unit'].decode()}]" for f in schema)
+        assert documented == actual, rel
+
+
+def test_figures_are_png_and_svg(run_dir):
+    info = json.loads((run_dir / "analytic" / "stage.json").read_text())
+    assert sorted(info["figures"]) == ["analytic_curves", "analytic_modes", "analytic_stiffness"]
+    for name in info["figures"]:
+        png = (run_dir / "analytic" / "figures" / f"{name}.png").read_bytes()
+        assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5000
+        root = ET.fromstring((run_dir / "analytic" / "figures" / f"{name}.svg").read_bytes())
+        assert root.tag == "{http://www.w3.org/2000/svg}svg"
+
+
+def test_stiffness_table_values_are_the_closed_forms(paper_runs):
+    """A sanity anchor on the numbers the store carries: k_a0 = k_I1 + k_II1 row by row (issue 2), and the
+    k_total_min metric is the table's first row (q_m = 0)."""
+    st = pq.read_table(paper_runs.base / "analytic" / "stiffness.parquet").to_pandas()
+    assert np.allclose(st["k_a0"], st["k_I1"] + st["k_II1"], rtol=1e-12, atol=1e-12)
+    assert st["q_m"].iloc[0] == 0.0 and len(st) == 41  # tests/specs/small.yaml: q_m_points 41
+    metrics = pq.read_table(paper_runs.base / "metrics.parquet").to_pandas().set_index("metric")["value"]
+    assert metrics["k_total_min"] == st["k_a0"].iloc[0]
+
+
+# ----------------------------------------------------------------------------------------------
+# The store's own guarantees
+
+
+def test_table_requires_a_unit_for_every_column():
+    with pytest.raises(StoreError, match="table columns without a unit: b"):
+        store.Table(pd.DataFrame({"a": [1.0], "b": [2.0]}), {"a": "m"})
+
+
+def test_table_round_trip_keeps_units_description_and_metadata(tmp_path):
+    table = store.Table(pd.DataFrame({"x": [0.0, 1.5], "n": [1, 2], "s": ["a", "b"]}), {"x": "m", "n": "1", "s": ""}, "rows")
+    store.write_table(tmp_path / "t.parquet", table, run_id="R1", stage="S")
+    back = store.read_table(tmp_path / "t.parquet")
+    pd.testing.assert_frame_equal(back.frame, table.frame)
+    assert back.units == table.units and back.description == "rows"
+    assert store.table_metadata(tmp_path / "t.parquet")["pnsa.run_id"] == "R1"
+    assert store.table_hash(back) == store.table_hash(table)
+
+
+def test_cache_has_only_complete_entries(tmp_path):
+    cache = store.Cache(tmp_path / "cache")
+    out = store.StageOutput(tables={"t": store.Table(pd.DataFrame({"x": [1.0]}), {"x": "m"})}, metrics=[store.Metric("m", 1.0, "m")])
+    assert not cache.has("s", "k")
+    cache.save("s", "k", out, {})
+    assert cache.has("s", "k")
+    cache.save("s", "k", out, {})  # a second writer of the same key (another process) is harmless
+    assert sorted(p.name for p in (tmp_path / "cache" / "s").iterdir()) == ["k"]
+    loaded, _ = cache.load("s", "k")
+    assert loaded.metric("m") == 1.0
+    (tmp_path / "cache" / "s" / ".tmp-k2-0000").mkdir()  # an interrupted save
+    assert not cache.has("s", "k2")
