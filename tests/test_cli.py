@@ -1,0 +1,118 @@
+"""The `pnsa` command line itself: entry point, help and version, usage errors, `run` options and errors.
+
+Expected behaviour from issue 2 and cli.py's docstring: "Bad specs get one line per problem and exit
+code 2; other pnsa errors one line and exit code 1; never a traceback". Usage errors follow click's
+convention (exit 2, its "Usage:" message). Spec-level checks are in tests/test_spec.py; runs, diff
+and reports in tests/pipeline, tests/tracking and tests/report.
+"""
+
+from __future__ import annotations
+
+import json
+from importlib import metadata
+
+import pytest
+
+from pnsa_cli import __version__
+from pnsa_cli.spec import json_schema
+from tests.conftest import SMALL_SPEC, run_main
+
+COMMANDS = ("run", "validate", "schema", "runs", "show", "diff", "reproduce")
+
+
+def test_console_script_points_at_main():
+    (ep,) = [e for e in metadata.entry_points(group="console_scripts") if e.name == "pnsa"]
+    assert ep.value == "pnsa_cli.cli:main"
+
+
+def test_module_entry_point_runs_main(cli_subprocess):
+    r = cli_subprocess("schema")
+    assert r.code == 0 and r.stderr == ""
+    assert json.loads(r.stdout) == json_schema()
+
+
+def test_version_and_help():
+    r = run_main("--version")
+    assert (r.code, r.out_lines) == (0, [f"pnsa {__version__}"])
+    h = run_main("--help")
+    assert h.code == 0
+    for command in COMMANDS:
+        assert any(line.split() and command in line.split() for line in h.out_lines), command
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_every_command_has_help(command):
+    r = run_main(command, "--help")
+    assert r.code == 0 and "Usage:" in r.stdout and "internal error" not in r.stderr
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="cli.py main(): `isinstance(exc, click.exceptions.ClickException)` never matches, because typer 0.29 "
+    "raises its vendored typer._click exceptions; usage errors print 'internal error: UsageError: ...' and exit 1",
+)
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("nosuchcommand",),
+        ("run",),
+        ("diff", "latest"),
+        ("diff", "a", "b", "--format", "xml"),
+        ("diff", "a", "b", "--rtol", "tight"),
+        ("run", str(SMALL_SPEC), "--bogus-option"),
+    ],
+    ids=["unknown-command", "missing-spec", "missing-run-b", "bad-choice", "bad-float", "unknown-option"],
+)
+def test_usage_errors_exit_2_with_usage(args):
+    r = run_main(*args)
+    assert r.code == 2
+    assert "internal error" not in r.stderr and "Traceback" not in r.stderr
+    assert "Usage:" in r.stderr or "Error" in r.stderr
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="cli.py main(): `pnsa` with no arguments prints the help and then 'internal error: NoArgsIsHelpError:' "
+    "(exit 1), for the same typer._click vs click mismatch",
+)
+def test_no_arguments_prints_help_only():
+    r = run_main()
+    assert "Usage:" in r.stdout + r.stderr
+    assert "internal error" not in r.stderr
+
+
+def test_run_with_a_bad_spec_writes_nothing(tmp_path):
+    out = tmp_path / "runs"
+    r = run_main("run", SMALL_SPEC, "--out", out, "--set", "actuator.cam.k_c=-5")
+    assert (r.code, r.err_lines) == (2, ["actuator.cam.k_c: must be > 0 N/m (got -5)"])
+    assert not out.exists()
+
+
+def test_run_into_an_unusable_folder_is_one_line_exit_1(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    r = run_main("run", SMALL_SPEC, "--out", blocker / "runs", "-q")
+    assert r.code == 1 and len(r.err_lines) == 1 and r.err_lines[0].startswith("error: ")
+    assert "Traceback" not in r.stderr and "internal error" not in r.stderr
+
+
+def test_run_name_cannot_escape_the_runs_folder(tmp_path, paper_runs):
+    out = tmp_path / "runs"
+    r = run_main("run", SMALL_SPEC, "--out", out, "-q", "--cache", paper_runs.cache, "--name", "../../evil name")
+    assert r.code == 0, r.stderr
+    (run_dir,) = [p for p in out.iterdir() if not p.name.startswith(".")]
+    assert run_dir.parent == out
+    assert "_evil-name_" in run_dir.name and "/" not in run_dir.name
+    assert json.loads((run_dir / "manifest.json").read_text())["stages"]["analytic"]["cache"] == "hit"
+
+
+def test_runs_on_a_missing_folder_is_an_empty_table(tmp_path):
+    r = run_main("runs", "--out", tmp_path / "none")
+    assert r.code == 0 and r.stderr == ""
+    assert "id" in r.stdout and "spec" in r.stdout
+
+
+def test_show_and_diff_without_runs_exit_1(tmp_path):
+    for args in (("show", "latest"), ("diff", "latest~1", "latest")):
+        r = run_main(*args, "--out", tmp_path / "none")
+        assert (r.code, r.err_lines) == (1, [f"error: no runs in {tmp_path / 'none'}"])
