@@ -126,9 +126,10 @@ class Robot:
             u0[s] = self.data.tau
             dq[s] = d_q
             dv[s] = d_v
-            # Pinocchio fills only the upper triangle of the mass matrix
-            m = np.triu(np.asarray(d_a))
-            da[s] = m + np.triu(m, 1).T
+            da[s] = d_a
+        # Pinocchio fills only the upper triangle of the mass matrix: mirror it
+        upper = np.triu(np.ones((n, n), dtype=bool))
+        da = np.where(upper, da, np.transpose(da, (0, 2, 1)))
         return RneaDerivatives(u0=u0, du0_dq=dq, du0_dqd=dv, du0_dqdd=da)
 
     def torque_regressor(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:

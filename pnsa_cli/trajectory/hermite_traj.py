@@ -11,8 +11,8 @@ Constraints, all linear in X and imposed exactly by elimination (X = X_fixed + E
   every interval inside the window is constant iff all nodes in the window have x_ik = q̄_i and
   v_ik = 0, so (7)-(10) hold exactly (not only at samples).  Window edges that are not node times
   raise ValueError (choose N_t so that Δt divides them).
-Joint ranges (3) are linear inequalities on q at the quadrature samples and the nodes (the only
-places where the cost ever evaluates q).
+Joint ranges (3) are linear inequalities on the Bernstein control points of every interval, which
+keep q(t) inside the range for all t (convex-hull property; slightly conservative).
 """
 
 from __future__ import annotations
@@ -225,11 +225,23 @@ def parameterize(n_joints: int, grid: TimeGrid, windows: list[StopWindow], perio
 
 
 def range_constraint_matrix(n_joints: int, grid: TimeGrid) -> np.ndarray:
-    """Rows L (R, n_X) with (L X) = q_i at every sample and node for every joint (row order: joint-major)."""
+    """Rows L (R, n_X) of the Bernstein control points of every interval of every joint (joint-major).
+
+    On [t_k, t_k+1] the cubic with node values x_k, x_k+1 and scaled slopes v_k Δt, v_k+1 Δt has
+    Bernstein control points b0 = x_k, b1 = x_k + v_k Δt / 3, b2 = x_k+1 - v_k+1 Δt / 3, b3 = x_k+1, and
+    lies in their convex hull; so q_min <= L X <= q_max keeps q_i(t) in range for EVERY t (not only at
+    the samples), with 3 N_t + 1 rows per joint.  Row order per joint: the N_t + 1 nodes, then b1, b2 of
+    each interval.
+    """
     nn = grid.n_t + 1
-    node_rows = np.zeros((nn, 2 * nn))
-    node_rows[np.arange(nn), 2 * np.arange(nn)] = 1.0
-    B = np.vstack([grid.phi, node_rows])
+    nt = grid.n_t
+    B = np.zeros((nn + 2 * nt, 2 * nn))
+    B[np.arange(nn), 2 * np.arange(nn)] = 1.0
+    k = np.arange(nt)
+    B[nn + 2 * k, 2 * k] = 1.0
+    B[nn + 2 * k, 2 * k + 1] = 1.0 / 3.0
+    B[nn + 2 * k + 1, 2 * (k + 1)] = 1.0
+    B[nn + 2 * k + 1, 2 * (k + 1) + 1] = -1.0 / 3.0
     R = B.shape[0]
     L = np.zeros((n_joints * R, n_joints * 2 * nn))
     for i in range(n_joints):

@@ -1,7 +1,8 @@
 """Outer trajectory optimisation of Schmit & Okada 2012, Section 4.4: minimise C*(X) over X by SQP.
 
 The equality constraints (2), (7)-(10) are eliminated (X = X_fixed + E z, hermite_traj.parameterize);
-the joint ranges (3) are linear inequalities on q at every quadrature sample and node; scipy's SLSQP
+the joint ranges (3) are linear inequalities on the Bernstein control points of every interval (q(t)
+in range for all t); scipy's SLSQP
 (the paper used Matlab's SQP) minimises C*(X(z)) with the exact envelope-theorem gradient
 E^T dC*/dX (cost.TrajectoryCost) or, for comparison, scipy's finite differences.
 C*(X) is not convex, so ``multistart`` restarts every design from the initial trajectory and from the
@@ -40,7 +41,8 @@ class OptimizationResult:
 
 
 def range_constraints(par: Parameterization, q_lower: np.ndarray, q_upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(A, b) with A z + b >= 0  <=>  q_lower <= q_i <= q_upper at every sample and node."""
+    """(A, b) with A z + b >= 0  <=>  every Bernstein control point of q_i in [q_lower_i, q_upper_i]
+    (sufficient for q_i(t) in range at all t)."""
     n = par.n_joints
     L = range_constraint_matrix(n, par.grid)
     R = L.shape[0] // n

@@ -82,12 +82,22 @@ def test_conflicting_periodic_windows_are_rejected():
         parameterize(3, g, bad)
 
 
-def test_range_constraint_rows_give_q_at_samples_and_nodes():
+def test_range_rows_are_bernstein_points_bounding_the_cubic():
     g = time_grid(20.0, 10, 3)
     X = np.random.default_rng(0).normal(size=2 * 2 * 11)
     L = range_constraint_matrix(2, g)
-    q, _, _ = evaluate(X, 2, g)
     R = L.shape[0] // 2
-    assert (L @ X)[:len(g.t)] == pytest.approx(q[:, 0])
-    assert (L @ X)[R:R + len(g.t)] == pytest.approx(q[:, 1])
-    assert (L @ X)[len(g.t):R] == pytest.approx(X[0:22:2])
+    assert R == 3 * 10 + 1
+    LX = L @ X
+    # node rows are the node values
+    assert LX[:11] == pytest.approx(X[0:22:2])
+    # the convex-hull property: on every interval q(t) lies between the min and max control point
+    for i in range(2):
+        for k in range(10):
+            tt = np.linspace(g.t_nodes[k], g.t_nodes[k + 1], 50)
+            q = evaluate(X, 2, g, tt)[0][:, i]
+            cp = [LX[i * R + k], LX[i * R + 11 + 2 * k], LX[i * R + 11 + 2 * k + 1], LX[i * R + k + 1]]
+            assert q.min() >= min(cp) - 1e-12 and q.max() <= max(cp) + 1e-12
+    # and the control points are exact: b1 - b0 = slope * dt / 3 (derivative of the Bernstein form)
+    _, qd, _ = evaluate(X, 2, g, np.array([0.0]))
+    assert (LX[11] - LX[0]) * 3 / g.dt == pytest.approx(qd[0, 0])

@@ -72,7 +72,7 @@ def test_multistart_keeps_the_best_and_reports_spread(setup):
         assert m.start_names[0] == "initial" and len(m.final_costs) == 2
 
 
-def test_compare_designs_orders_as_table2(setup):
+def test_compare_designs_orders_as_table2(setup, record_property):
     # Table 2's qualitative content: springs help, nonlinear beats linear, co-optimising helps each design
     robot, W, *_ = setup
     calls = []
@@ -84,6 +84,14 @@ def test_compare_designs_orders_as_table2(setup):
     for d in ("none", "linear", "nonlinear"):
         assert C["optimal", d] < C["initial", d]
     assert res.get("initial", "none").mean_abs_u == pytest.approx([0.139, 5.16, 1.58], rel=1e-3)
+    # the other five rows differ from the paper (unknown arm, reduced N_t here): report, not assert
+    import csv
+    from pathlib import Path
+    with open(Path(__file__).resolve().parents[1] / "reference" / "schmit2012_table2.csv") as fh:
+        fh.readline()
+        paper = {(r["trajectory"], r["design"]): [float(r[k]) for k in ("u1_Nm", "u2_Nm", "u3_Nm")] for r in csv.DictReader(fh)}
+    record_property("table2_ours_vs_paper", {f"{t}/{d}": (np.round(m, 4).tolist(), paper[t, d])
+                                             for (t, d), m in zip(res.rows, res.mean_abs_u)})
     assert calls[-1] == (9, 9)
     r = res.get("optimal", "nonlinear")
     assert r.q_profile.shape == r.w_profile.shape == r.stiffness_profile.shape
