@@ -145,8 +145,7 @@ def heat_map(
             if i >= 0 and j >= 0 and good:
                 z[i, j] = v
         masked = np.ma.masked_invalid(z)
-        cmap = matplotlib.colormaps["viridis"].copy()
-        cmap.set_bad("0.8")
+        cmap = matplotlib.colormaps["viridis"].with_extremes(bad="0.8")
         im = ax.imshow(masked, origin="lower", aspect="auto", cmap=cmap, interpolation="nearest")
         fig.colorbar(im, ax=ax, label=units.get(metric, "") if units.get(metric, "") not in ("", "1") else None)
         ax.set_xticks(*_ticks(px.values))

@@ -1,0 +1,78 @@
+"""Sweep figures: the plotted numbers are the table's numbers, failed points are gaps, names are stable.
+
+A synthetic sweep table (metric m = 10 x + y over a 3 x 2 grid, an extra zipped parameter, one failed
+point) is built here; expected line data and heat-map cells are computed from it directly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from pnsa_cli.sweep.figures import heat_map, metric_vs_parameter, sweep_figures, varying_metrics
+from pnsa_cli.sweep.grid import Group, Param, make_grid
+
+
+def synthetic():
+    grid = make_grid(
+        [
+            Group((Param("s.x", (1.0, 2.0, 3.0)), Param("s.z", (10, 20, 30)))),  # x zipped with z
+            Group((Param("s.y", (0.1, 0.2)),)),
+            Group((Param("s.w", ("a",)),)),  # a one-value group: no figure of its own
+        ]
+    )
+    points = grid.points()
+    frame = pd.DataFrame(
+        {
+            "point": range(len(points)),
+            "s.x": [p["s.x"] for p in points],
+            "s.z": [p["s.z"] for p in points],
+            "s.y": [p["s.y"] for p in points],
+            "s.w": [p["s.w"] for p in points],
+            "status": ["complete"] * len(points),
+        }
+    )
+    frame["m"] = 10 * frame["s.x"] + frame["s.y"]
+    frame["const"] = 1.0
+    frame.loc[3, "status"] = "failed"  # x = 2, y = 0.2
+    frame.loc[3, "m"] = np.nan
+    units = {"s.x": "m", "s.y": "N/m", "m": "Nm/rad"}
+    return grid, frame, units
+
+
+def test_figure_names_one_per_group_and_pair():
+    grid, frame, units = synthetic()
+    figs = sweep_figures(frame, grid, ["m"], units)
+    assert sorted(figs) == ["heatmap_s_x__s_y", "vs_s_x", "vs_s_y"]
+
+
+def test_lines_carry_the_table_values_and_gaps_for_failures():
+    grid, frame, units = synthetic()
+    fig = metric_vs_parameter(frame, grid, 0, ["m"], units)
+    ax = fig.axes[0]
+    lines = ax.get_lines()
+    assert len(lines) == 2  # one per value of y
+    for line, y in zip(lines, (0.1, 0.2), strict=True):
+        np.testing.assert_array_equal(line.get_xdata(), [1.0, 2.0, 3.0])
+        expected = 10 * np.array([1.0, 2.0, 3.0]) + y
+        if y == 0.2:
+            expected[1] = np.nan  # the failed point
+        np.testing.assert_array_equal(line.get_ydata(), expected)
+    assert ax.get_xlabel() == "s.x [m]" and ax.get_ylabel() == "m [Nm/rad]"
+    assert "zipped with s.z" in fig._suptitle.get_text()
+
+
+def test_heat_map_cells_are_the_table_values():
+    grid, frame, units = synthetic()
+    fig = heat_map(frame, grid, 0, 1, ["m"], units)
+    image = fig.axes[0].images[0].get_array()
+    expected = np.array([[10 * x + y for x in (1.0, 2.0, 3.0)] for y in (0.1, 0.2)])
+    np.testing.assert_array_equal(image.data[~image.mask], expected[~image.mask])
+    assert image.mask.tolist() == [[False, False, False], [False, True, False]]  # failed point grey
+    assert "at s.w=a" in fig._suptitle.get_text()
+
+
+def test_constant_metrics_are_not_plotted_by_default():
+    grid, frame, _ = synthetic()
+    assert varying_metrics(frame, ["m", "const"]) == ["m"]
+    assert sweep_figures(frame, grid, [], {}) == {}

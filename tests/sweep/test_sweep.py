@@ -1,0 +1,237 @@
+"""Sweeps end to end: points as ordinary runs on every executor, the sweep folder, failures, interruption.
+
+Behaviour from issue 8 and pnsa_cli/sweep/sweep.py's docstring. Points use tests/specs/small.yaml
+with the figure-free analytic stage of tests/sweep/conftest.py. The physics checks (which prove a
+swept value reached the right spec field of the right run) come from the closed forms' structure:
+k_II1 (27) is proportional to k_c and independent of a; k_I1(0) (23) does not depend on k_c; and
+k_a(0, 0) = k_I1(0) + k_II1 (C.5).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from pnsa_cli.sweep.executors import DaskExecutor, InProcessExecutor, ProcessPoolExecutor
+from pnsa_cli.sweep.grid import make_grid, parse_grid_option
+from pnsa_cli.sweep.sweep import SweepDefinition, prepare, run_sweep
+from pnsa_cli.tracking import store
+from tests.conftest import SMALL_SPEC
+from tests.sweep.conftest import FAIL_K_C
+
+K_C = "actuator.cam.k_c=15000:30000:5"  # 15000, 18750, 22500, 26250, 30000 N/m
+ARM = "actuator.a=0.02,0.03,0.04,0.05"  # m
+METRICS = ["k_II1", "k_II3", "k_I1_min", "k_total_min", "k_total_max", "minimal_k_1", "minimal_k_3"]
+
+
+def definition(*grid: str, name: str = "t", **kw) -> SweepDefinition:
+    return SweepDefinition(
+        name=name,
+        base=store.read_spec_file(SMALL_SPEC),
+        grid=make_grid([parse_grid_option(g) for g in grid]),
+        spec_source=str(SMALL_SPEC),
+        **kw,
+    )
+
+
+def points(*grid: str):
+    return prepare(definition(*grid))
+
+
+def manifest(run_dir):
+    return json.loads((run_dir / "manifest.json").read_text())
+
+
+def run_dirs(out):
+    return sorted(p for p in out.iterdir() if not p.name.startswith(".") and (p / "manifest.json").is_file())
+
+
+@pytest.fixture(scope="module")
+def pnsa20(tmp_path_factory):
+    """The 20-point PNSA sweep (k_c x a), in-process; shared by the checks below."""
+    out = tmp_path_factory.mktemp("pnsa20") / "runs"
+    with InProcessExecutor() as ex:
+        result = run_sweep(points(K_C, ARM), out, ex, figures=False)
+    return out, result
+
+
+def test_twenty_point_sweep_runs_every_point_as_a_run(pnsa20):
+    out, result = pnsa20
+    t = result.table
+    assert result.status == "complete" and (result.counts.done, result.counts.failed, result.counts.cached) == (
+        20,
+        0,
+        0,
+    )
+    assert list(t["point"]) == list(range(20)) and set(t["status"]) == {"complete"}
+    assert len(run_dirs(out)) == 20
+    # each point's run has the point's values in its resolved spec
+    for row in t.to_dict(orient="records"):
+        run = out / row["run_id"]
+        spec = yaml.safe_load((run / "spec.yaml").read_text())
+        assert spec["actuator"]["cam"]["k_c"] == row["actuator.cam.k_c"]
+        assert spec["actuator"]["a"] == row["actuator.a"]
+        assert manifest(run)["status"] == "complete"
+        m = store.read_metrics(run / "metrics.parquet")
+        assert len(m) > 10
+        for r in m.itertuples():
+            assert row[r.metric] == r.value  # every scalar metric of the run is a column, exactly
+
+
+def test_swept_values_reach_the_right_fields(pnsa20):
+    t = pnsa20[1].table
+    # (27): k_II1 proportional to k_c, independent of a
+    ratio = t["k_II1"] / t["actuator.cam.k_c"]
+    assert np.ptp(ratio) <= 1e-12 * abs(ratio.iloc[0])
+    # (23): k_I1(0) depends on a only
+    for _, grp in t.groupby("actuator.a"):
+        assert np.ptp(grp["k_I1_min"]) <= 1e-12 * grp["k_I1_min"].abs().max()
+    assert t.groupby("actuator.a")["k_I1_min"].first().is_monotonic_increasing  # stiffer with a longer arm
+    # C.5 decomposition
+    np.testing.assert_allclose(t["k_total_min"], t["k_I1_min"] + t["k_II1"], rtol=1e-12, atol=1e-12)
+
+
+def test_sweep_folder_contents(pnsa20):
+    out, result = pnsa20
+    d = result.sweep_dir
+    assert d.parent == out / "sweeps" and d.name.endswith("_t_" + prepare(definition(K_C, ARM)).digest[:8])
+    info = json.loads((d / "sweep.json").read_text())
+    assert info["status"] == "complete" and info["point_count"] == 20
+    assert (info["done"], info["failed"], info["cached"], info["pending"]) == (20, 0, 0, 0)
+    assert info["grid"] == [
+        {"actuator.cam.k_c": [15000, 18750, 22500, 26250, 30000]},
+        {"actuator.a": [0.02, 0.03, 0.04, 0.05]},
+    ]
+    assert info["attempts"][0]["executor"] == {"kind": "in-process", "workers": 1}
+    table = store.read_table(d / "sweep.parquet")
+    pd.testing.assert_frame_equal(table.frame, result.table, check_dtype=False)  # parquet reads text as str
+    assert table.units["actuator.cam.k_c"] == "N/m" and table.units["actuator.a"] == "m"
+    assert table.units["k_II1"] == "Nm/rad" and table.units["seconds"] == "s"
+    assert store.table_metadata(d / "sweep.parquet")["pnsa.sweep_id"] == d.name
+
+
+def test_process_pool_gives_the_same_results(tmp_path, pnsa20):
+    out = tmp_path / "runs"
+    with ProcessPoolExecutor(2) as ex:
+        result = run_sweep(points(K_C, ARM), out, ex, figures=False)
+    assert result.counts.done == 20 and result.counts.cached == 0  # a fresh cache: all computed in workers
+    ref = pnsa20[1].table
+    pd.testing.assert_frame_equal(result.table[METRICS], ref[METRICS])
+    assert json.loads((result.sweep_dir / "sweep.json").read_text())["attempts"][0]["executor"]["workers"] == 2
+    assert not list(out.glob(".tmp-*"))
+
+
+def test_dask_local_cluster_gives_the_same_results(tmp_path, pnsa20):
+    out = tmp_path / "runs"
+    with DaskExecutor(workers=2, processes=False) as ex:
+        result = run_sweep(
+            prepare(definition("actuator.cam.k_c=15000,22500", "actuator.a=0.02,0.03,0.04")), out, ex, figures=False
+        )
+    assert result.status == "complete" and result.counts.done == 6
+    ref = pnsa20[1].table.set_index(["actuator.cam.k_c", "actuator.a"])
+    got = result.table.set_index(["actuator.cam.k_c", "actuator.a"])
+    pd.testing.assert_frame_equal(got[METRICS], ref.loc[got.index, METRICS])
+    assert json.loads((result.sweep_dir / "sweep.json").read_text())["attempts"][0]["executor"]["kind"] == "dask"
+
+
+def test_rerun_of_a_finished_sweep_is_a_new_folder_of_cache_hits(pnsa20):
+    out, first = pnsa20
+    with InProcessExecutor() as ex:
+        again = run_sweep(
+            prepare(definition("actuator.cam.k_c=15000:30000:5", "actuator.a=0.02,0.03")), out, ex, figures=False
+        )
+    assert not again.resumed and again.sweep_dir != first.sweep_dir
+    assert again.counts.cached == again.counts.done == 10
+
+
+class InterruptAfter:
+    """An in-process executor whose user presses Ctrl-C after n points."""
+
+    def __init__(self, n):
+        self.n, self.inner = n, InProcessExecutor()
+
+    def describe(self):
+        return {"kind": "in-process", "workers": 1}
+
+    def run(self, tasks):
+        points = self.inner.run(tasks)  # lazy: a point is computed when it is asked for
+        for _ in range(self.n):
+            yield next(points)
+        raise KeyboardInterrupt
+
+
+def test_interrupted_sweep_is_marked_and_resumes_from_the_cache(tmp_path):
+    out = tmp_path / "runs"
+    prepared = prepare(definition("actuator.cam.k_c=16000:24000:3", "actuator.a=0.025,0.035"))
+    with pytest.raises(KeyboardInterrupt) as info:
+        run_sweep(prepared, out, InterruptAfter(3), figures=False)
+    sweeps = list((out / "sweeps").iterdir())
+    assert len(sweeps) == 1
+    assert any("rerun the same command to resume" in n and str(sweeps[0]) in n for n in info.value.__notes__)
+    state = json.loads((sweeps[0] / "sweep.json").read_text())
+    assert state["status"] == "interrupted" and (state["done"], state["pending"]) == (3, 3)
+    partial = store.read_table(sweeps[0] / "sweep.parquet").frame
+    assert list(partial["status"]) == ["complete"] * 3 + ["pending"] * 3
+
+    with InProcessExecutor() as ex:
+        result = run_sweep(
+            prepare(definition("actuator.cam.k_c=16000:24000:3", "actuator.a=0.025,0.035")), out, ex, figures=False
+        )
+    assert result.resumed and result.sweep_dir == sweeps[0] and result.status == "complete"
+    assert list(result.table["cached"]) == [True] * 3 + [False] * 3  # the 3 done before Ctrl-C are not recomputed
+    state = json.loads((sweeps[0] / "sweep.json").read_text())
+    assert [a["status"] for a in state["attempts"]] == ["interrupted", "complete"] and state["cached"] == 3
+
+
+def test_failed_point_is_recorded_and_the_others_finish(tmp_path, sweep_cli):
+    out = tmp_path / "runs"
+    res = sweep_cli(
+        "sweep",
+        SMALL_SPEC,
+        "--grid",
+        f"actuator.cam.k_c=15000,{FAIL_K_C:g},20000",
+        "--workers",
+        "1",
+        "--out",
+        out,
+        "-q",
+        "--no-figures",
+    )
+    assert res.code == 1, res.stderr
+    [d] = list((out / "sweeps").iterdir())
+    t = store.read_table(d / "sweep.parquet").frame
+    assert list(t["status"]) == ["complete", "failed", "complete"]
+    assert "injected test failure at actuator.cam.k_c = 12345 N/m" in t["error"][1]
+    failed_run = out / t["run_id"][1]
+    assert manifest(failed_run)["status"] == "failed"  # the runner's failed run folder, linked from the row
+    assert np.isnan(t["k_II1"][1]) and np.isfinite(t["k_II1"][[0, 2]]).all()
+    info = json.loads((d / "sweep.json").read_text())
+    assert info["status"] == "failed" and (info["done"], info["failed"]) == (2, 1)
+    assert "1 failed" in res.stdout
+
+
+def test_failed_point_on_the_pool_does_not_stop_the_others(tmp_path):
+    out = tmp_path / "runs"
+    with ProcessPoolExecutor(2) as ex:
+        result = run_sweep(
+            prepare(definition(f"actuator.cam.k_c={FAIL_K_C:g},15000,20000,25000")), out, ex, figures=False
+        )
+    assert list(result.table["status"]) == ["failed", "complete", "complete", "complete"]
+    assert result.table["error"][0].startswith("injected test failure")
+
+
+@pytest.mark.slow
+@pytest.mark.real_stage
+def test_real_stage_with_figures_on_the_pool(tmp_path):
+    """The real analytic stage (figures rendered in forked workers) through a 2-worker pool."""
+    out = tmp_path / "runs"
+    with ProcessPoolExecutor(2) as ex:
+        result = run_sweep(points("actuator.cam.k_c=18000,26000"), out, ex, figures=False)
+    assert result.counts.done == 2
+    for run_id in result.table["run_id"]:
+        figs = sorted(p.name for p in (out / run_id / "analytic" / "figures").glob("*.png"))
+        assert figs == ["analytic_curves.png", "analytic_modes.png", "analytic_stiffness.png"]
