@@ -12,12 +12,16 @@ import math
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 from pydantic.fields import FieldInfo
 
 from pnsa_cli.errors import SpecError
 
-STAGE_NAMES = ("analytic",)
+STAGE_NAMES = ("calibration", "analytic", "mechanism", "dynamics")
+
+# Names of the calibration targets (pnsa_cli.mechanisms.calibration.TARGETS; a test keeps them equal)
+CALIBRATION_TARGETS = ("k_a_origin_qm_zero", "q_m0", "stiffness_log_slope", "q_eq_at_qm_zero", "lever_size")
+CALIBRATION_PARAMETERS = {"a": "m", "e": "m", "L0": "m", "E": "Pa", "I": "m^4", "k_e": "N/m", "F_e0": "N", "R": "m", "r": "m", "k_c": "N/m"}
 
 
 def quantity(unit: str, description: str, default: Any = ..., **constraints: Any) -> Any:
@@ -108,6 +112,148 @@ class Analytic(Section):
     )
 
 
+class Unknown(Section):
+    """A parameter of the actuator the paper does not give, to be calibrated within bounds."""
+
+    name: Literal[tuple(CALIBRATION_PARAMETERS)] = Field(description="Actuator parameter (a = OA, e = AB, ...)")  # type: ignore[valid-type]
+    lower: float = quantity("SI unit of the parameter", "Lower bound")
+    upper: float = quantity("SI unit of the parameter", "Upper bound")
+    initial: float = quantity("SI unit of the parameter", "Starting value of the least-squares fit")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Unknown:
+        if not self.lower < self.upper:
+            raise ValueError(f"lower ({self.lower:g}) must be < upper ({self.upper:g})")
+        if not self.lower <= self.initial <= self.upper:
+            raise ValueError(f"initial ({self.initial:g}) must lie within [lower, upper]")
+        return self
+
+
+class CalibrationTarget(Section):
+    """A number the paper reports about the prototype, which the calibrated design should reproduce."""
+
+    name: Literal[CALIBRATION_TARGETS] = Field(  # type: ignore[valid-type]
+        description="k_a_origin_qm_zero [Nm/rad] (C.5), q_m0 [1] (Sec. V-B), stiffness_log_slope [1] (Sec. V-A, "
+        "(1 - q_m)^-3 means -3), q_eq_at_qm_zero [rad] (Fig. 8 flexion), lever_size [m] (a + e, compactness)"
+    )
+    wanted: float = quantity("unit of the target", "Value the design should reach")
+    weight: float = quantity("1", "Weight of the relative residual in the least squares", 1.0, ge=0, le=1e6)
+    source: str = Field("", description="Where the paper reports it, shown in the report", max_length=200)
+
+
+class Calibration(Section):
+    """Least-squares calibration of actuator parameters the paper leaves out (Braun 2018: a and e)."""
+
+    model: Literal["analytic", "exact"] = Field("exact", description="Model the targets are evaluated with")
+    unknowns: list[Unknown] = Field(description="Parameters to fit", min_length=1, max_length=10)
+    targets: list[CalibrationTarget] = Field(description="Reported numbers to reproduce", min_length=1, max_length=20)
+    tolerance: float = quantity("1", "Relative tolerance for a target to count as met", 0.1, gt=0, le=1)
+    plausible_length: float | None = quantity(
+        "m", "Largest plausible value of a length unknown (default 2 L0): beyond it the fit is flagged implausible", None, gt=0, le=10
+    )
+
+    @model_validator(mode="after")
+    def _distinct(self) -> Calibration:
+        names = [u.name for u in self.unknowns]
+        if len(set(names)) != len(names):
+            raise ValueError("each parameter may be listed once")
+        return self
+
+
+class Mechanism(Section):
+    """Exact large-deflection models of the PNSA's two mechanisms (Braun 2018, Sec. IV-A, IV-B)."""
+
+    q_max: float = quantity("rad", "Half-range of output deflection of the torque family", 1.0, gt=0, le=1.5)
+    q_points: int = count("Deflection points of the torque family", 121, ge=11, le=2001)
+    q_m_max: float = quantity("1", "Largest slider position modelled (no active leaf is left at 1)", 0.9, gt=0, le=0.95)
+    q_m_points: int = count("Slider positions of the torque family over [0, q_m_max]", 11, ge=2, le=201)
+    stiffness_points: int = count("Slider positions of the exact stiffness-at-origin table", 91, ge=3, le=2001)
+    sweep_points: int = count("Slider steps of the quasi-static down/up sweep", 37, ge=3, le=2001)
+    unilateral: bool = Field(True, description="Joint stop at q = 0 (q >= 0, Section III)")
+    imperfection_torque: float = quantity("Nm", "Small constant torque that breaks the symmetry (Section III)", 0.0, ge=-10, le=10)
+    fe_reading: Literal["pull_in", "printed"] = Field(
+        "pull_in",
+        description="Extension-spring elongation: 'pull_in' (leaf length drawn through the slider, conservative) or "
+        "'printed' (F_e of (21) as printed); see docs/paper-notes.md",
+    )
+    datasheet_settings: list[Annotated[float, Field(ge=0, le=0.95)]] = Field(
+        default_factory=lambda: [0.0, 0.3, 0.6, 0.9], description="Slider positions of the datasheet curves [1]", min_length=1, max_length=20
+    )
+
+
+class Step(Section):
+    """Step responses of the minimal VSA and SEA to a desired equilibrium and stiffness, (9) and (14)."""
+
+    alpha: float = quantity("1/s", "Closed-loop motor bandwidth alpha of (2)", 10.0, gt=0, le=1e4)
+    beta: float = quantity("1/s", "Output damping beta of (1)", 2.0, gt=0, le=1e4)
+    k_0: float = quantity("1/s^2", "Spring stiffness k_0 per unit output inertia", 10.0, gt=0, le=1e8)
+    k_1: float = quantity("1/s^2", "VSA stiffness gain k_1 of (7)", 10.0, gt=0, le=1e8)
+    q_d: float = quantity("rad", "Desired equilibrium q_d*", 0.3, ge=-3.2, le=3.2)
+    k_d: float = quantity("1/s^2", "Desired stiffness k_d*", 15.0, gt=0, le=1e8)
+    t_end: float = quantity("s", "Duration of the responses", 3.0, gt=0, le=1e4)
+    q_m_start: float = quantity("1", "PNSA slider position before its step", 0.8, ge=0, le=0.95)
+    q_m_end: float = quantity("1", "PNSA slider position after its step (through q_m0)", 0.0, ge=0, le=0.95)
+
+
+class SeaGrid(Section):
+    """Grid over which the computed SEA stability limits are compared with (15) and (16)."""
+
+    alpha: list[Annotated[float, Field(gt=0, le=1e4)]] = Field(default_factory=lambda: [2.0, 5.0, 20.0, 50.0], description="[1/s]", min_length=1, max_length=50)
+    beta: list[Annotated[float, Field(gt=0, le=1e4)]] = Field(default_factory=lambda: [0.5, 2.0, 10.0], description="[1/s]", min_length=1, max_length=50)
+    k_0: list[Annotated[float, Field(gt=0, le=1e8)]] = Field(default_factory=lambda: [1.0, 10.0, 100.0], description="[1/s^2]", min_length=1, max_length=50)
+
+
+class SliderMotion(Section):
+    """Slider position over time: hold levels[i] for holds[i] s, then a smooth ramp of ramps[i] s."""
+
+    levels: list[Annotated[float, Field(ge=0, le=0.95)]] = Field(description="Slider positions [1]", min_length=1, max_length=20)
+    holds: list[Annotated[float, Field(ge=0, le=1e4)]] = Field(description="Hold time at each level [s]", min_length=1, max_length=20)
+    ramps: list[Annotated[float, Field(gt=0, le=1e4)]] = Field(description="Duration of each transition [s]", max_length=19)
+
+    @model_validator(mode="after")
+    def _lengths(self) -> SliderMotion:
+        if len(self.holds) != len(self.levels) or len(self.ramps) != len(self.levels) - 1:
+            raise ValueError("needs one hold per level and one ramp per transition (len(ramps) = len(levels) - 1)")
+        return self
+
+
+class Stance(Section):
+    """Stabilisation (stance) task of Sec. V-A: inverted-pendulum load and an extra constant moment."""
+
+    mass: float = quantity("kg", "Load mass on top of the joint (not given in the paper)", 0.5, gt=0, le=1e3)
+    com_distance: float = quantity("m", "Distance of the load's centre of mass from the joint", 0.2, gt=0, le=10)
+    extra_moment: float = quantity("Nm", "Constant moment of the extra weight on the pulley", 0.1, ge=-1e3, le=1e3)
+    damping: float = quantity("N m s/rad", "Joint damping", 0.5, ge=0, le=1e4)
+    slider: SliderMotion = Field(
+        default_factory=lambda: SliderMotion(levels=[0.58, 0.78, 0.58], holds=[1.0, 2.0, 2.0], ramps=[2.0, 2.0]),
+        description="Slider motion 0.58 -> 0.78 -> 0.58 (Sec. V-A)",
+    )
+
+
+class Swing(Section):
+    """Swing task of Sec. V-B: the shank hinged at the knee, the thigh held forward by the hip."""
+
+    mass: float = quantity("kg", "Shank and foot mass (not given in the paper)", 0.3, gt=0, le=1e3)
+    com_distance: float = quantity("m", "Distance of the shank's centre of mass below the knee", 0.15, gt=0, le=10)
+    thigh_angle: float = quantity("rad", "Thigh angle forward of vertical, set by the hip spring", 0.3, ge=-1.6, le=1.6)
+    damping: float = quantity("N m s/rad", "Joint damping", 0.1, ge=0, le=1e4)
+    slider: SliderMotion = Field(
+        default_factory=lambda: SliderMotion(levels=[0.78, 0.0, 0.9], holds=[0.3, 0.4, 0.5], ramps=[0.6, 0.8]),
+        description="Slider motion 0.78 -> 0 -> high (Sec. V-B; the paper's 1 is capped by mechanism.q_m_max)",
+    )
+
+
+class Dynamics(Section):
+    """Actuator dynamics (Braun 2018, Secs. II, III, V): steps, SEA stability, knee tasks on the exact PNSA."""
+
+    efficiency: float = quantity("1", "Drive-train efficiency, motor to slider (C.8: 0.9 x 0.9)", 0.81, gt=0, le=1)
+    samples: int = count("Output samples per simulated time series", 801, ge=11, le=100_001)
+    step: Step = Field(default_factory=Step, description="Step responses (9), (14)")
+    sea_grid: SeaGrid = Field(default_factory=SeaGrid, description="SEA stability comparison grid")
+    stance: Stance = Field(default_factory=Stance, description="Stance task (Fig. 7 analogue)")
+    swing: Swing = Field(default_factory=Swing, description="Swing task (Fig. 8 analogue)")
+
+
 class Spec(Section):
     """A pnsa design: which stages to run and the sections they read."""
 
@@ -126,7 +272,10 @@ class Spec(Section):
         description="Choices the spec makes where the papers are silent: spec field path -> reason (shown in the report)",
     )
     actuator: Actuator | None = None
+    calibration: Calibration | None = None
     analytic: Analytic | None = None
+    mechanism: Mechanism | None = None
+    dynamics: Dynamics | None = None
 
 
 # ----------------------------------------------------------------------------------------------
@@ -221,8 +370,11 @@ def cross_checks(data: dict[str, Any]) -> list[tuple[str, str]]:
     with the field problems (pydantic runs model validators only once every field is valid)."""
     problems: list[tuple[str, str]] = []
     misspelled_section = any(k not in Spec.model_fields for k in data)  # its own line says so already
-    if data.get("analytic") is not None and data.get("actuator") is None and not misspelled_section:
-        problems.append(("actuator", "required field is missing (the analytic stage models this actuator)"))
+    needs_actuator = [k for k in ("analytic", "mechanism", "dynamics", "calibration") if data.get(k) is not None]
+    if needs_actuator and data.get("actuator") is None and not misspelled_section:
+        problems.append(("actuator", f"required field is missing (the {needs_actuator[0]} section models this actuator)"))
+    if data.get("dynamics") is not None and data.get("mechanism") is None and not misspelled_section:
+        problems.append(("mechanism", "required field is missing (the dynamics stage runs on the exact mechanism's torque map)"))
     notes = data.get("notes")
     if isinstance(notes, dict):
         for path in notes:

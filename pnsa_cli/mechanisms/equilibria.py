@@ -184,7 +184,7 @@ def _flow(q, f, k, q_cur, unilateral, prefer):
 
 def hysteresis_sweep(model: CompositeModel, q_m_down, q_max: float = tol.MECH_FAMILY_Q_MAX,
                      n_q: int = tol.MECH_FAMILY_N_Q, unilateral: bool = True, prefer: float = 1.0,
-                     progress: Callable[[int, int], None] | None = None) -> Sweep:
+                     progress: Callable[[int, int], None] | None = None, family: Family | None = None) -> Sweep:
     """Quasi-static sweep: start at the origin at q_m_down[0] (high), decrease along q_m_down, then go
     back up along reversed(q_m_down). At each step the joint stays on (follows) its branch; when the
     branch disappears or loses stability it flows in the direction of the force to the next stable
@@ -193,8 +193,14 @@ def hysteresis_sweep(model: CompositeModel, q_m_down, q_max: float = tol.MECH_FA
     q_m_down = np.asarray(q_m_down, dtype=float)
     if np.any(np.diff(q_m_down) >= 0):
         raise ValueError("q_m_down must be strictly decreasing")
-    q = np.linspace(0.0 if unilateral else -q_max, q_max, n_q)
-    fam = model.family(q, np.sort(q_m_down), progress=progress)
+    if family is None:
+        q = np.linspace(0.0 if unilateral else -q_max, q_max, n_q)
+        fam = model.family(q, np.sort(q_m_down), progress=progress)
+    else:  # reuse a family already solved on these slider positions (e.g. the static equilibria's)
+        fam, q = family, family.q
+        missing = set(map(float, q_m_down)) - set(map(float, fam.q_m))
+        if missing:
+            raise ValueError(f"the given family lacks slider positions {sorted(missing)[:3]} of the sweep")
     order = np.argsort(q_m_down)
     rows = {float(qm): j for j, qm in enumerate(fam.q_m)}
     path = np.concatenate([q_m_down, q_m_down[::-1][1:]])

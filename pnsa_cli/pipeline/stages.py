@@ -12,9 +12,18 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from pnsa_cli.dynamics import knee, models, power, sea_stability, step
+from pnsa_cli.dynamics.tables import sea_stability_columns, step_columns, task_columns
+from pnsa_cli.errors import NumericsError
+from pnsa_cli.mechanisms import calibration as cal
 from pnsa_cli.mechanisms import closed_form as cf
 from pnsa_cli.mechanisms import pnsa
-from pnsa_cli.spec import Actuator, Spec
+from pnsa_cli.mechanisms.actuators import sea_bound_contact, sea_bound_free
+from pnsa_cli.mechanisms.cam import cam_state
+from pnsa_cli.mechanisms.composite import CompositeModel
+from pnsa_cli.mechanisms.datasheet import datasheet
+from pnsa_cli.mechanisms.equilibria import equilibria, hysteresis_sweep
+from pnsa_cli.spec import CALIBRATION_PARAMETERS, Actuator, Spec
 from pnsa_cli.tracking.store import Metric, StageOutput, Table
 
 
@@ -66,10 +75,110 @@ def cam_params(actuator: Actuator) -> cf.CamParams:
     return cf.CamParams(R=actuator.cam.R, r=actuator.cam.r, k_c=actuator.cam.k_c)
 
 
+def actuator_values(actuator: Actuator) -> dict[str, float]:
+    """The actuator's parameters by their symbol, SI (the calibration's parameter names)."""
+    return {
+        "L0": actuator.leaf.L0, "E": actuator.leaf.E, "I": actuator.leaf.I,
+        "k_e": actuator.extension_spring.k_e, "F_e0": actuator.extension_spring.F_e0,
+        "a": actuator.a, "e": actuator.e,
+        "R": actuator.cam.R, "r": actuator.cam.r, "k_c": actuator.cam.k_c,
+    }  # fmt: skip
+
+
+TARGET_UNITS = {"k_a_origin_qm_zero": "Nm/rad", "q_m0": "1", "stiffness_log_slope": "1", "q_eq_at_qm_zero": "rad", "lever_size": "m"}
+
+
+def calibrated_params(calibration_output: StageOutput) -> tuple[cf.LeafParams, cf.CamParams]:
+    """Leaf and cam parameters as the calibration stage resolved them (spec values or fitted)."""
+    frame = calibration_output.tables["parameters"].frame
+    v = dict(zip(frame["parameter"], frame["value"].astype(float), strict=True))
+    return (
+        cf.LeafParams(L0=v["L0"], E=v["E"], I=v["I"], k_e=v["k_e"], F_e0=v["F_e0"], a=v["a"], e=v["e"]),
+        cf.CamParams(R=v["R"], r=v["r"], k_c=v["k_c"]),
+    )
+
+
+def calibration(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
+    """Actuator parameters for every later stage: the spec's, with unknowns fitted to reported targets."""
+    values = actuator_values(spec.actuator)
+    setup = spec.calibration
+    if setup is None:
+        rows = [(n, v, "spec", np.nan, np.nan) for n, v in values.items()]
+        return StageOutput(
+            tables={"parameters": _parameter_table(rows), "targets": _target_table([], {})},
+            metrics=[Metric(n, v, CALIBRATION_PARAMETERS[n], "actuator parameter (from the spec)") for n, v in values.items()],
+            notes=["No calibration: every actuator parameter is the spec's value."],
+        )
+    result = cal.calibrate(
+        values,
+        [cal.Unknown(u.name, u.lower, u.upper, u.initial) for u in setup.unknowns],
+        [cal.Target(t.name, t.wanted, t.weight) for t in setup.targets],
+        model=setup.model,
+        met_tolerance=setup.tolerance,
+        plausible_length=setup.plausible_length,
+        progress=progress("calibration (least squares)"),
+    )
+    bounds = {u.name: (u.lower, u.upper) for u in setup.unknowns}
+    rows = [
+        (n, result.values.get(n, v), "calibrated" if n in result.values else "spec", *bounds.get(n, (np.nan, np.nan)))
+        for n, v in values.items()
+    ]
+    sources = {t.name: t.source for t in setup.targets}
+    metrics = [Metric(n, float(r[1]), CALIBRATION_PARAMETERS[n], f"actuator parameter ({r[2]})") for n, r in zip(values, rows, strict=True)]
+    metrics += [
+        Metric("calibration_cost", result.cost, "1", "half the sum of squared weighted relative residuals"),
+        Metric("calibration_targets_met", float(result.targets_met), "bool", f"every target within {setup.tolerance:g} relative"),
+        Metric("calibration_plausible", float(result.plausible), "bool", "every fitted length within the plausible size"),
+    ]
+    metrics += [Metric(f"target_{t.name}", t.achieved, TARGET_UNITS[t.name], f"achieved (wanted {t.wanted:g})") for t in result.targets]
+    fitted = ", ".join(f"{n} = {v:.4g} {CALIBRATION_PARAMETERS[n]}" for n, v in result.values.items())
+    notes = [
+        f"Calibrated with the {setup.model} model: {fitted} ({result.n_evaluations} model evaluations; optimiser: {result.message}).",
+        "Targets " + ("are met together" if result.targets_met else "cannot all be met")
+        + (" with physically plausible geometry." if result.plausible else ", but only with implausible geometry (a fitted length beyond the plausible size): the reported figures are not mutually consistent for a compact mechanism."),
+    ]
+    return StageOutput(
+        tables={
+            "parameters": _parameter_table(rows),
+            "targets": _target_table(list(result.targets), sources, setup.tolerance),
+            "reproduction": reproduction_table(
+                [PaperValue(f"Braun 2018, {sources[t.name] or t.name}", f"calibration target {t.name}", t.wanted, t.achieved, "",
+                            f"{setup.model} model with fitted {', '.join(result.values)}") for t in result.targets]
+            ),
+        },
+        metrics=metrics,
+        notes=notes,
+    )
+
+
+def _parameter_table(rows) -> Table:
+    frame = pd.DataFrame(rows, columns=["parameter", "value", "source", "lower", "upper"])
+    frame["unit"] = [CALIBRATION_PARAMETERS[n] for n in frame["parameter"]]
+    frame = frame[["parameter", "value", "unit", "source", "lower", "upper"]].astype({"value": "float64", "lower": "float64", "upper": "float64"})
+    units = {"parameter": "", "value": "see unit", "unit": "", "source": "spec|calibrated", "lower": "see unit", "upper": "see unit"}
+    return Table(frame, units, "actuator parameters used downstream; lower/upper only for calibrated ones (NaN otherwise)")
+
+
+def _target_table(targets, sources, tolerance: float = 0.1) -> Table:
+    frame = pd.DataFrame(
+        {
+            "target": [t.name for t in targets],
+            "wanted": pd.Series([t.wanted for t in targets], dtype="float64"),
+            "achieved": pd.Series([t.achieved for t in targets], dtype="float64"),
+            "weight": pd.Series([t.weight for t in targets], dtype="float64"),
+            "residual": pd.Series([t.residual for t in targets], dtype="float64"),
+            "met": [abs(t.achieved - t.wanted) <= tolerance * (abs(t.wanted) or 1.0) for t in targets],
+            "source": [sources.get(t.name, "") for t in targets],
+        }
+    )
+    units = {"target": "", "wanted": "target's unit", "achieved": "target's unit", "weight": "1", "residual": "1", "met": "bool", "source": ""}
+    return Table(frame, units, "calibration targets: wanted, achieved, weighted relative residual")
+
+
 def analytic(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     """Analytic PNSA model (Braun 2018, Sections III-IV): closed-form stiffness, C.1-C.5, minimal model."""
-    settings, actuator = spec.analytic, spec.actuator
-    p, c = leaf_params(actuator), cam_params(actuator)
+    settings = spec.analytic
+    p, c = calibrated_params(inputs["calibration"])
     given = settings.minimal
     minimal = pnsa.MinimalCoefficients(given.k_0, given.k_1, given.k_3, None) if given else None
     model = pnsa.analyse(
@@ -194,3 +303,305 @@ def _analytic_notes(m: pnsa.AnalyticPNSA) -> list[str]:
             f"k_1 = {m.minimal.k_1:.4g}, k_3 = {m.minimal.k_3:.4g}."
         )
     return notes
+
+
+# ----------------------------------------------------------------------------------------------
+# Exact mechanism models (Braun 2018, Sec. IV-A, IV-B)
+
+
+def mechanism(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
+    """Exact large-deflection PNSA: torque family, stiffness at the origin, equilibria, hysteresis, datasheet."""
+    m = spec.mechanism
+    p, c = calibrated_params(inputs["calibration"])
+    model = CompositeModel(p, c, tau_0=m.imperfection_torque, fe_reading=m.fe_reading)
+    q = np.linspace(-m.q_max, m.q_max, m.q_points)
+    q_m = np.linspace(0.0, m.q_m_max, m.q_m_points)
+    family = model.family(q, q_m, progress=progress("exact torque family"))
+    if not family.converged.all():
+        bad = np.argwhere(~family.converged)[0]
+        raise NumericsError(f"leaf elastica did not converge at q_m = {q_m[bad[0]]:.4g}, q = {q[bad[1]]:.4g} rad")
+    g = np.linspace(0.0, m.q_m_max, m.stiffness_points)
+    k_exact = np.asarray(model.k_a_origin(g), dtype=float)
+    k_neg_exact = float(cam_state(0.0, c).k_II)
+    sweep_q_m = np.linspace(0.0, m.q_m_max, m.sweep_points)
+    q_half = np.linspace(0.0 if m.unilateral else -m.q_max, m.q_max, m.q_points)
+    eq_family = model.family(q_half, sweep_q_m, progress=progress("equilibrium family"))
+    eq = equilibria(model, sweep_q_m, q_max=m.q_max, n_q=m.q_points, unilateral=m.unilateral, family=eq_family)
+    sweep = hysteresis_sweep(model, sweep_q_m[::-1], q_max=m.q_max, unilateral=m.unilateral, family=eq_family)
+    sheet = datasheet(p, c, q_m_max=m.q_m_max, settings=tuple(m.datasheet_settings), q_max=m.q_max, n_q=m.q_points,
+                      progress=progress("datasheet"))
+    tables = {
+        "curves": _mechanism_curves(family, p, c),
+        "cam": _cam_table(cam_state(q, c)),
+        "stiffness": _mechanism_stiffness(g, k_exact, k_neg_exact, p, c),
+        "equilibria": _equilibria_table(eq, sweep),
+        "datasheet": _datasheet_table(sheet),
+        "datasheet_curves": _datasheet_curves(sheet),
+    }
+    metrics = _mechanism_metrics(family, eq, sweep, sheet, p, c, k_exact)
+    tables["reproduction"] = reproduction_table(
+        [
+            PaperValue("Braun 2018, C.5", "minimum stiffness at the origin k_a(0, 0), exact model", -1.9, sheet.k_total_min, "Nm/rad"),
+            *([PaperValue("Braun 2018, Sec. V-B", "mode switch q_m0, exact model", 0.6, eq.q_m0_exact, "1")] if eq.q_m0_exact is not None else []),
+            PaperValue("Braun 2018, Fig. 8(b)", "largest equilibrium flexion (static, exact model)", float(np.radians(60.0)), eq.q_eq_max, "rad",
+                       "the paper reports knee flexion up to 60 deg"),
+            PaperValue("Braun 2018, C.6", "motor force at the origin, max over q_m", 0.0, sheet.motor_force_at_origin_max, "N"),
+        ]
+    )
+    return StageOutput(tables=tables, metrics=metrics, notes=_mechanism_notes(eq, sweep, sheet, p))
+
+
+def _mechanism_curves(f, p: cf.LeafParams, c: cf.CamParams) -> Table:
+    rows = []
+    n_qm, n_q = f.f_a.shape
+    QM, Q = np.meshgrid(f.q_m, f.q, indexing="ij")
+    zeros = np.zeros_like(Q)
+    exact = {
+        "positive": (f.f_I, f.k_I, f.F_m),
+        "negative": (f.f_II, f.k_II, zeros),
+        "composite": (f.f_a, f.k_a, f.F_m),
+    }
+    k1 = cf.k_I1(QM, p)
+    k3 = cf.k_I3(QM, p)
+    analytic = {
+        "positive": (-k1 * Q + k3 * Q**3, k1 - 3 * k3 * Q**2),
+        "negative": (-cf.k_II1(c) * Q + cf.k_II3(c) * Q**3, cf.k_II1(c) - 3 * cf.k_II3(c) * Q**2 + zeros),
+    }
+    analytic["composite"] = (analytic["positive"][0] + analytic["negative"][0], analytic["positive"][1] + analytic["negative"][1])
+    for name, (torque, stiffness, force) in exact.items():
+        rows.append(_curve_block("exact", name, QM, Q, torque, stiffness, force, True, f.converged))
+    for name, (torque, stiffness) in analytic.items():
+        rows.append(_curve_block("analytic", name, QM, Q, torque, stiffness, np.full_like(Q, np.nan), False, np.ones_like(Q, bool)))
+    frame = pd.concat(rows, ignore_index=True)
+    units = {"model": "exact|analytic", "mechanism": "positive|negative|composite", "q_m": "1", "q": "rad", "torque": "Nm",
+             "stiffness": "Nm/rad", "motor_force": "N", "motor_force_modelled": "bool", "converged": "bool"}
+    return Table(frame, units, "torque-deflection families; motor_force only where motor_force_modelled (exact model)")
+
+
+def _curve_block(model, mechanism_name, QM, Q, torque, stiffness, force, modelled, converged) -> pd.DataFrame:
+    return pd.DataFrame(
+        {
+            "model": model, "mechanism": mechanism_name, "q_m": QM.ravel(), "q": Q.ravel(),
+            "torque": np.asarray(torque, float).ravel(), "stiffness": np.asarray(stiffness, float).ravel(),
+            "motor_force": np.asarray(force, float).ravel(), "motor_force_modelled": modelled,
+            "converged": np.asarray(converged, bool).ravel(),
+        }
+    )  # fmt: skip
+
+
+def _cam_table(state) -> Table:
+    frame = pd.DataFrame(
+        {"q": state.q, "f_II": state.f_II, "f_II_printed": state.f_II_printed, "stiffness": state.k_II,
+         "theta_1": state.theta_1, "theta_2": state.theta_2, "compression": state.c, "energy": state.V}
+    )  # fmt: skip
+    units = {"q": "rad", "f_II": "Nm", "f_II_printed": "Nm", "stiffness": "Nm/rad", "theta_1": "rad", "theta_2": "rad",
+             "compression": "m", "energy": "J"}
+    return Table(frame, units, "exact cam mechanism (24)-(25): energy-consistent and printed moment, contact angles, compression")
+
+
+def _mechanism_stiffness(g, k_exact, k_neg_exact, p, c) -> Table:
+    k_I1 = cf.k_I1(g, p)
+    frame = pd.concat(
+        [
+            pd.DataFrame({"q_m": g, "model": "exact", "k_positive": k_exact - k_neg_exact, "k_negative": k_neg_exact, "k_total": k_exact}),
+            pd.DataFrame({"q_m": g, "model": "analytic", "k_positive": k_I1, "k_negative": cf.k_II1(c), "k_total": k_I1 + cf.k_II1(c)}),
+        ],
+        ignore_index=True,
+    )
+    units = {"q_m": "1", "model": "exact|analytic", "k_positive": "Nm/rad", "k_negative": "Nm/rad", "k_total": "Nm/rad"}
+    return Table(frame, units, "stiffness at the origin q = 0 of each mechanism")
+
+
+def _branch(q_star, at_stop):
+    return np.where(at_stop | (np.abs(q_star) < 1e-9), "origin", np.where(q_star > 0, "positive", "negative"))
+
+
+def _equilibria_table(eq, sweep) -> Table:
+    static = pd.DataFrame(
+        {"q_m": eq.q_m, "q_eq": eq.q_star, "stiffness": eq.k_a, "stable": eq.stable, "branch": _branch(eq.q_star, eq.at_stop),
+         "sweep": "static", "step": -1, "jumped": False}
+    )  # fmt: skip
+    direction = np.where(sweep.direction > 0, "up", "down")
+    swept = pd.DataFrame(
+        {"q_m": sweep.q_m, "q_eq": sweep.q, "stiffness": sweep.k_a, "stable": ~sweep.hit_range_end,
+         "branch": _branch(sweep.q, np.zeros(sweep.q.size, bool)), "sweep": direction, "step": np.arange(sweep.q.size),
+         "jumped": sweep.jumped}
+    )  # fmt: skip
+    frame = pd.concat([static, swept], ignore_index=True)
+    units = {"q_m": "1", "q_eq": "rad", "stiffness": "Nm/rad", "stable": "bool", "branch": "origin|positive|negative",
+             "sweep": "static|down|up", "step": "1", "jumped": "bool"}
+    return Table(frame, units, "equilibria of the exact composite model; quasi-static slider sweeps down then up")
+
+
+def _datasheet_table(s) -> Table:
+    rows = [
+        ("stiffness at the origin, min", s.k_origin_min, "Nm/rad"),
+        ("stiffness at the origin, max", s.k_origin_max, "Nm/rad"),
+        ("slider range modelled", float(s.q_m_grid[-1]), "1"),
+        ("passive deflection range, min", s.deflection_range[0], "rad"),
+        ("passive deflection range, max", s.deflection_range[1], "rad"),
+        ("maximum torque", s.max_torque, "Nm"),
+        ("motor force to hold a deflection, max", s.max_hold_force, "N"),
+        ("motor force to change stiffness at the origin, max", s.motor_force_at_origin_max, "N"),
+        ("bifurcation point q_m0 (exact)", np.nan if s.q_m0_exact is None else s.q_m0_exact, "1"),
+        ("bifurcation point q_m0 (analytic, C.3)", np.nan if s.q_m0_analytic is None else s.q_m0_analytic, "1"),
+        ("largest stable equilibrium deflection", s.q_eq_max, "rad"),
+    ]
+    frame = pd.DataFrame(rows, columns=["quantity", "value", "unit"])
+    frame["available"] = np.isfinite(frame["value"])
+    return Table(frame, {"quantity": "", "value": "see unit", "unit": "", "available": "bool"},
+                 "actuator datasheet after Grioli et al. 2015 (value NaN where not available)")
+
+
+def _datasheet_curves(s) -> Table:
+    QM, Q = np.meshgrid(s.q_m_settings, s.q, indexing="ij")
+    frame = pd.DataFrame({"q_m": QM.ravel(), "q": Q.ravel(), "torque": np.asarray(s.torque).ravel(), "hold_force": np.asarray(s.hold_force).ravel()})
+    frame["converged"] = np.isfinite(frame["torque"])
+    return Table(frame, {"q_m": "1", "q": "rad", "torque": "Nm", "hold_force": "N", "converged": "bool"},
+                 "datasheet torque-deflection and holding motor force at the chosen slider settings")
+
+
+def _switch_points(sweep) -> tuple[float, float]:
+    """Slider positions where the joint leaves the origin going down and returns to it going up."""
+    off = np.abs(sweep.q) > 1e-6
+    down, up = sweep.direction <= 0, sweep.direction > 0
+    leave = sweep.q_m[down & off]
+    back = sweep.q_m[up & ~off]
+    return (float(leave.max()) if leave.size else np.nan, float(back.min()) if back.size else np.nan)
+
+
+def _mechanism_metrics(f, eq, sweep, s, p, c, k_exact) -> list[Metric]:
+    leave, back = _switch_points(sweep)
+    metrics = [
+        Metric("a", p.a, "m", "lever arm OA used by the models"),
+        Metric("e", p.e, "m", "connector AB used by the models"),
+        Metric("k_II1", s.k_II1, "Nm/rad", "cam stiffness at the origin (27)"),
+        Metric("k_total_min", s.k_total_min, "Nm/rad", "exact k_a(0, 0)"),
+        Metric("k_total_max", float(k_exact[-1]), "Nm/rad", "exact k_a(0, q_m_max)"),
+        Metric("q_eq_max", eq.q_eq_max, "rad", "largest stable equilibrium deflection over the slider range"),
+        Metric("slope_error_positive", s.slope_error_positive, "1", "max |exact k_I(0, q_m) / (23) - 1|"),
+        Metric("slope_error_negative", s.slope_error_negative, "1", "|exact k_II(0) / (27) - 1|"),
+        Metric("motor_force_at_origin_max", s.motor_force_at_origin_max, "N", "max |F_m| at q = 0 over q_m (C.6: zero)"),
+        Metric("max_torque", s.max_torque, "Nm", "max |f_a| over the datasheet curves"),
+        Metric("converged_fraction", float(f.converged.mean()), "1", "family points where the elastica converged"),
+        Metric("newton_iterations", float(f.newton_iterations), "1", "total Newton iterations of the family"),
+    ]
+    if eq.q_m0_exact is not None:
+        metrics.append(Metric("q_m0_exact", eq.q_m0_exact, "1", "root of the exact k_a(0, q_m)"))
+    if s.q_m0_analytic is not None:
+        metrics.append(Metric("q_m0_analytic", s.q_m0_analytic, "1", "C.3 closed form"))
+    if np.isfinite(leave):
+        metrics.append(Metric("mode_switch_down", leave, "1", "slider position where the joint leaves the origin, sweeping down"))
+    if np.isfinite(back):
+        metrics.append(Metric("mode_switch_up", back, "1", "slider position where the joint is back at the origin, sweeping up"))
+    if np.isfinite(leave) and np.isfinite(back):
+        metrics.append(Metric("mode_switch_hysteresis", back - leave, "1", "up minus down switch position (Sec. V-B)"))
+    return metrics
+
+
+def _mechanism_notes(eq, sweep, s, p) -> list[str]:
+    leave, back = _switch_points(sweep)
+    notes = [
+        f"Models use a = {p.a * 1e3:.2f} mm, e = {p.e * 1e3:.2f} mm (see the calibration stage).",
+        f"Exact k_a(0, q_m) spans {s.k_origin_min:.3g} to {s.k_origin_max:.3g} Nm/rad; the closed form (23) differs from the exact "
+        f"leaf slope by up to {100 * s.slope_error_positive:.1f} % (tension stiffening the printed formula omits, docs/paper-notes.md).",
+    ]
+    if eq.q_m0_exact is None:
+        notes.append("The exact origin never loses stability on the modelled slider range.")
+    else:
+        notes.append(f"The exact origin loses stability below q_m0 = {eq.q_m0_exact:.4f}; largest stable deflection {np.degrees(eq.q_eq_max):.1f} deg.")
+    if np.isfinite(leave):
+        notes.append(f"Sweeping the slider down the joint leaves the origin at q_m = {leave:.3f}"
+                     + (f" and is back at it at q_m = {back:.3f} sweeping up (hysteresis {back - leave:.3f})." if np.isfinite(back) else " and does not return on the way up."))
+    return notes
+
+
+# ----------------------------------------------------------------------------------------------
+# Actuator dynamics (Braun 2018, Secs. II, III, V)
+
+
+def torque_map_from(mechanism_output: StageOutput) -> models.TorqueMap:
+    """The exact composite torque and motor force of the mechanism stage as an interpolated map."""
+    frame = mechanism_output.tables["curves"].frame
+    rows = frame[(frame["model"] == "exact") & (frame["mechanism"] == "composite")]
+    q, q_m = np.unique(rows["q"].to_numpy()), np.unique(rows["q_m"].to_numpy())
+    grid = rows.pivot(index="q", columns="q_m", values="torque").loc[q, q_m].to_numpy()
+    force = rows.pivot(index="q", columns="q_m", values="motor_force").loc[q, q_m].to_numpy()
+    return models.TorqueMap(q, q_m, grid, motor_force=force)
+
+
+def dynamics(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
+    """Step responses of VSA, SEA and PNSA, SEA stability limits, and the knee tasks on the exact PNSA."""
+    d, L0 = spec.dynamics, spec.actuator.leaf.L0
+    tmap = torque_map_from(inputs["mechanism"])
+    st = d.step
+    swing_inertia = 4.0 / 3.0 * d.swing.mass * d.swing.com_distance**2
+    steps = [
+        step.vsa_step(models.VSAParams(st.alpha, st.beta, st.k_0, st.k_1), st.q_d, st.k_d, st.t_end, d.samples),
+        step.sea_step(models.SEAParams(st.alpha, st.beta, st.k_0), st.q_d, st.k_d, st.t_end, d.samples),
+        step.pnsa_map_step(tmap, st.alpha, st.beta, st.q_m_start, st.q_m_end, st.t_end, 1e-3, J=swing_inertia, n=d.samples),
+    ]
+    progress("step responses")(1, 1)
+    sea = sea_stability.sea_stability_table(d.sea_grid.alpha, d.sea_grid.beta, d.sea_grid.k_0, progress=progress("SEA stability grid"))
+    profile = lambda m: knee.SliderProfile(tuple(m.levels), tuple(m.holds), tuple(m.ramps))  # noqa: E731
+    stance = knee.simulate_stance(
+        tmap,
+        knee.StanceParams(m=d.stance.mass, l=d.stance.com_distance, M_ext=d.stance.extra_moment, b=d.stance.damping, L0=L0,
+                          efficiency=d.efficiency, profile=profile(d.stance.slider)),
+        n=d.samples, progress=progress("stance task"),
+    )  # fmt: skip
+    swing = knee.simulate_swing(
+        tmap,
+        knee.SwingParams(m=d.swing.mass, l=d.swing.com_distance, thigh_angle=d.swing.thigh_angle, b=d.swing.damping, L0=L0,
+                         efficiency=d.efficiency, profile=profile(d.swing.slider)),
+        n=d.samples, progress=progress("swing task"),
+    )  # fmt: skip
+    km = power.knee_metrics(stance, swing.series, sea)
+    step_frame = pd.concat([pd.DataFrame(step_columns(r)) for r in steps], ignore_index=True)
+    task_frame = pd.concat([pd.DataFrame(task_columns(stance)), pd.DataFrame(task_columns(swing.series))], ignore_index=True)
+    sea_frame = pd.DataFrame(sea_stability_columns(sea))
+    tables = {
+        "step": Table(step_frame, {"actuator": "vsa|sea|pnsa", "t": "s", "q": "rad", "q_m": "1 (pnsa) or rad (vsa, sea motor)",
+                                   "equilibrium": "rad", "stiffness": "1/s^2 (vsa, sea) or Nm/rad (pnsa)", "equilibrium_found": "bool"},
+                      "step responses to a desired equilibrium and stiffness (9), (14) and a PNSA slider step"),
+        "sea_stability": Table(sea_frame, {"alpha": "1/s", "beta": "1/s", "k0": "1/s^2", "case": "free|contact", "k_max_computed": "1/s^2",
+                                           "k_max_printed": "1/s^2", "rel_error": "1"},
+                               "largest stable SEA desired stiffness: eigenvalues vs the printed (15), (16)"),
+        "tasks": Table(task_frame, {"task": "stance|swing", "t": "s", "q_m": "1", "q": "rad", "stiffness_estimate": "Nm/rad",
+                                    "stiffness_valid": "bool", "motor_force": "N", "power": "W", "torque": "Nm", "power_mechanical": "W"},
+                       "knee tasks on the exact PNSA; power is electrical through the drive efficiency"),
+    }
+    free = (st.alpha, st.beta, st.k_0)
+    tables["reproduction"] = reproduction_table(
+        [
+            PaperValue("Braun 2018, (15)", "largest stable SEA stiffness, free motion", float(sea_bound_free(*free)),
+                       sea_stability.k_max_free(*free), "1/s^2", f"eigenvalues at alpha={st.alpha:g}, beta={st.beta:g}, k0={st.k_0:g}"),
+            PaperValue("Braun 2018, (16)", "largest stable SEA stiffness, passive contact", float(sea_bound_contact(*free)),
+                       sea_stability.k_max_contact(*free), "1/s^2", "passivity of the port impedance"),
+            PaperValue("Braun 2018, Fig. 8(b)", "largest knee flexion in the swing task", float(np.radians(60.0)), km.swing_max_flexion, "rad",
+                       "loads and slider speed not given: shape, not the paper's number"),
+            PaperValue("Braun 2018, Fig. 7(d)", "peak electrical power, stance", 3.0, km.stance_peak_power, "W", "loads not given"),
+            PaperValue("Braun 2018, Fig. 8(d)", "peak electrical power, swing", 15.0, km.swing_peak_power, "W", "loads not given"),
+        ]
+    )
+    metrics = [
+        Metric("swing_max_flexion", km.swing_max_flexion, "rad", "largest knee angle in the swing task"),
+        Metric("stance_max_deflection", km.stance_max_deflection, "rad", "largest |q| in the stance task"),
+        Metric("sea_bound_max_rel_error_free", km.sea_bound_max_rel_error_free, "1", "computed vs (15) over the grid"),
+        Metric("sea_bound_max_rel_error_contact", km.sea_bound_max_rel_error_contact, "1", "computed vs (16) over the grid"),
+        Metric("stance_peak_power", km.stance_peak_power, "W", "largest |electrical power| in the stance task"),
+        Metric("swing_peak_power", km.swing_peak_power, "W", "largest |electrical power| in the swing task"),
+        Metric("swing_left_origin", float(swing.left_origin), "bool", "the knee flexed through the bifurcation"),
+        Metric("swing_returned", float(swing.returned), "bool", "the knee came back to the origin"),
+    ]
+    if swing.left_origin:
+        metrics.append(Metric("swing_q_m_leave", swing.q_m_leave, "1", "slider position when the knee left the origin"))
+    if swing.returned:
+        metrics.append(Metric("swing_q_m_return", swing.q_m_return, "1", "slider position when the knee returned"))
+        metrics.append(Metric("swing_hysteresis", swing.hysteresis, "1", "return minus leave slider position"))
+    notes = [
+        f"Stance: load {d.stance.mass:g} kg at {d.stance.com_distance:g} m plus {d.stance.extra_moment:g} Nm; swing: shank {d.swing.mass:g} kg at "
+        f"{d.swing.com_distance:g} m, thigh {np.degrees(d.swing.thigh_angle):.0f} deg forward. The paper gives none of these: compare shapes.",
+        f"The printed SEA bounds agree with the eigenvalue computation to {max(km.sea_bound_max_rel_error_free, km.sea_bound_max_rel_error_contact):.1e} (relative, whole grid).",
+    ]
+    return StageOutput(tables=tables, metrics=metrics, notes=notes)

@@ -74,3 +74,184 @@ def analytic_figures(out: StageOutput, spec) -> dict[str, Figure]:
     ax.legend(fontsize=8)
     figs["analytic_modes"] = fig
     return figs
+
+
+def calibration_figures(out: StageOutput, spec) -> dict[str, Figure]:
+    """Calibration targets: wanted against achieved (no figure when nothing was calibrated)."""
+    tg = out.tables["targets"].frame
+    if tg.empty:
+        return {}
+    fig, ax = _figure(6.4, 0.6 + 0.5 * len(tg))
+    y = np.arange(len(tg))
+    rel = np.where(tg.wanted != 0, (tg.achieved - tg.wanted) / tg.wanted.abs().where(tg.wanted != 0, 1.0), tg.achieved)
+    ax.barh(y, 100 * rel, color=np.where(tg.met, "tab:green", "tab:red"))
+    ax.set_yticks(y, [f"{n}\n(wanted {w:.3g})" for n, w in zip(tg.target, tg.wanted, strict=True)])
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_xlabel("achieved - wanted [% of wanted]")
+    ax.set_title("Calibration of unstated geometry against reported figures (Braun 2018)")
+    return {"calibration_targets": fig}
+
+
+def _family_axes(ax, frame, model, mechanism, ls, label_prefix, cmap=plt.cm.viridis, label=True):
+    sel = frame[(frame.model == model) & (frame.mechanism == mechanism)]
+    levels = sorted(sel.q_m.unique())
+    for i, (s, grp) in enumerate(sel.groupby("q_m", sort=True)):
+        color = cmap(i / max(1, len(levels) - 1))
+        ax.plot(np.degrees(grp.q), grp.torque, color=color, ls=ls, lw=1.4 if ls == "-" else 1.0,
+                label=f"{label_prefix}$q_m$ = {s:.2f}" if label else None)
+
+
+def mechanism_figures(out: StageOutput, spec) -> dict[str, Figure]:
+    """Figs. 5(c), 6(c)-like curves, composite family, stiffness at the origin, bifurcation, motor force."""
+    cv = out.tables["curves"].frame
+    figs: dict[str, Figure] = {}
+    q_lim = 40.0  # the analytic (small-deflection) curves are drawn only where they are meant to hold
+
+    fig, ax = _figure()
+    _family_axes(ax, cv, "exact", "positive", "-", "exact ")
+    near = cv[np.degrees(cv.q.abs()) <= q_lim]
+    _family_axes(ax, near, "analytic", "positive", "--", "", label=False)
+    ax.plot([], [], "k--", label="analytic (22), |q| <= 40 deg")
+    ax.set_xlabel("output deflection q [deg]")
+    ax.set_ylabel(r"torque $f_I$ [Nm]")
+    ax.set_title("Fig. 5(c): positive-stiffness mechanism, exact (solid) vs analytic (dashed)")
+    ax.legend(fontsize=7, ncol=2)
+    figs["fig5c_positive_mechanism"] = fig
+
+    cam = out.tables["cam"].frame
+    fig, ax = _figure()
+    ax.plot(np.degrees(cam.q), cam.f_II, "k-", label=r"exact, $-dV/dq$ (energy-consistent)")
+    ax.plot(np.degrees(cam.q), cam.f_II_printed, color="tab:orange", ls=":", label=r"printed moment $\frac{1}{2}k_c c^2 \sin 2\theta_2$")
+    an = cv[(cv.model == "analytic") & (cv.mechanism == "negative") & (cv.q_m == cv.q_m.min()) & (np.degrees(cv.q.abs()) <= q_lim)]
+    ax.plot(np.degrees(an.q), an.torque, "k--", label="analytic (26)")
+    ax.set_xlabel("output deflection q [deg]")
+    ax.set_ylabel(r"torque $f_{II}$ [Nm]")
+    ax.set_title("Fig. 6(c): negative-stiffness cam mechanism")
+    ax.legend(fontsize=8)
+    figs["fig6c_cam_mechanism"] = fig
+
+    fig, ax = _figure()
+    _family_axes(ax, cv, "exact", "composite", "-", "")
+    ax.axhline(0, color="0.4", lw=0.8)
+    ax.set_xlabel("output deflection q [deg]")
+    ax.set_ylabel(r"actuator torque $f_a = f_I + f_{II}$ [Nm]")
+    ax.set_title("Composite PNSA torque-deflection family (exact models)")
+    ax.legend(fontsize=7, ncol=2)
+    figs["composite_family"] = fig
+
+    st = out.tables["stiffness"].frame
+    fig, ax = _figure()
+    for model, ls in (("exact", "-"), ("analytic", "--")):
+        sel = st[st.model == model]
+        ax.plot(sel.q_m, sel.k_total, color="k", ls=ls, label=f"$k_a(0, q_m)$ {model}")
+        ax.plot(sel.q_m, sel.k_positive, color="tab:blue", ls=ls, lw=0.9, label=f"leaf spring {model}")
+    ax.axhline(0, color="0.4", lw=0.8)
+    ax.axhline(-1.9, color="tab:red", ls=":", label="C.5: minimum -1.9 Nm/rad")
+    metrics = {m.name: m.value for m in out.metrics}
+    if "q_m0_exact" in metrics:
+        ax.axvline(metrics["q_m0_exact"], color="tab:green", ls=":", label=f"exact $q_{{m0}}$ = {metrics['q_m0_exact']:.3f}")
+    ax.set_yscale("symlog", linthresh=1.0)
+    ax.set_xlabel(r"slider position $q_m$ [-]")
+    ax.set_ylabel("stiffness at the origin [Nm/rad] (symlog)")
+    ax.set_title("Stiffness at the origin against slider position (C.5 range)")
+    ax.legend(fontsize=7)
+    figs["stiffness_at_origin"] = fig
+
+    eq = out.tables["equilibria"].frame
+    fig, ax = _figure()
+    static = eq[eq.sweep == "static"]
+    for stable, style in ((True, dict(ls="none", marker="o", ms=3, color="k", label="stable")),
+                          (False, dict(ls="none", marker="o", ms=3, mfc="none", color="0.5", label="unstable"))):
+        sel = static[static.stable == stable]
+        ax.plot(sel.q_m, np.degrees(sel.q_eq), **style)
+    for name, color in (("down", "tab:blue"), ("up", "tab:red")):
+        sel = eq[eq.sweep == name].sort_values("step")
+        ax.plot(sel.q_m, np.degrees(sel.q_eq), color=color, lw=1.5, label=f"quasi-static sweep {name}")
+    ax.set_xlabel(r"slider position $q_m$ [-]")
+    ax.set_ylabel("equilibrium deflection q* [deg]")
+    ax.set_title("Bifurcation diagram and mode-switch hysteresis (Sec. III, V-B)")
+    ax.legend(fontsize=8)
+    figs["bifurcation"] = fig
+
+    fig, ax = _figure()
+    sel = cv[(cv.model == "exact") & (cv.mechanism == "positive")]
+    for i, (s, grp) in enumerate(sel.groupby("q_m", sort=True)):
+        ax.plot(np.degrees(grp.q), grp.motor_force, color=plt.cm.viridis(i / max(1, sel.q_m.nunique() - 1)), label=f"$q_m$ = {s:.2f}")
+    ax.set_xlabel("output deflection q [deg]")
+    ax.set_ylabel(r"static slider force $F_m$ (21) [N]")
+    ax.set_title("Motor force to hold a deflection (zero at q = 0, C.6)")
+    ax.legend(fontsize=7, ncol=2)
+    figs["motor_force"] = fig
+
+    dc = out.tables["datasheet_curves"].frame
+    ds = out.tables["datasheet"].frame
+    fig = Figure(figsize=(9.6, 4.0), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    for i, (s, grp) in enumerate(dc.groupby("q_m", sort=True)):
+        color = plt.cm.plasma(i / max(1, dc.q_m.nunique() - 1))
+        ax1.plot(np.degrees(grp.q), grp.torque, color=color, label=f"$q_m$ = {s:.2f}")
+        ax2.plot(np.degrees(grp.q), grp.hold_force, color=color)
+    ax1.set(xlabel="deflection q [deg]", ylabel="torque [Nm]", title="Torque-deflection at slider settings")
+    ax2.set(xlabel="deflection q [deg]", ylabel="holding slider force [N]", title="Motor force to hold")
+    ax1.legend(fontsize=7)
+    text = "\n".join(f"{r.quantity}: {r.value:.4g} {r.unit}" for r in ds.itertuples() if r.available)
+    fig.suptitle("PNSA datasheet (after Grioli et al. 2015)")
+    ax2.text(1.02, 0.5, text, transform=ax2.transAxes, fontsize=7, va="center")
+    figs["datasheet"] = fig
+    return figs
+
+
+def dynamics_figures(out: StageOutput, spec) -> dict[str, Figure]:
+    """Step responses, the SEA stability map against (15), and Fig. 7-, Fig. 8-like knee tasks."""
+    figs: dict[str, Figure] = {}
+    sp = out.tables["step"].frame
+    fig = Figure(figsize=(9.6, 4.0), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    for name, color in (("vsa", "tab:blue"), ("sea", "tab:orange"), ("pnsa", "tab:green")):
+        sel = sp[sp.actuator == name]
+        ax1.plot(sel.t, np.degrees(sel.q), color=color, label=f"{name.upper()} output q")
+        ax1.plot(sel.t, np.degrees(sel.equilibrium), color=color, ls="--", lw=0.9)
+        ax2.plot(sel.t, sel.stiffness, color=color, label=name.upper())
+    ax1.set(xlabel="time [s]", ylabel="angle [deg] (dashed: equilibrium)", title="Equilibrium step")
+    ax2.set(xlabel="time [s]", ylabel="stiffness (VSA, SEA per unit inertia [1/s^2]; PNSA [Nm/rad])", title="Stiffness")
+    ax1.legend(fontsize=8)
+    fig.suptitle("Step responses: VSA (9), SEA (14), PNSA slider step through the bifurcation")
+    figs["step_responses"] = fig
+
+    sea = out.tables["sea_stability"].frame
+    fig, ax = _figure()
+    for case, marker in (("free", "o"), ("contact", "s")):
+        sel = sea[sea.case == case]
+        ax.loglog(sel.k_max_printed, sel.k_max_computed, marker, mfc="none", label=f"{case}: (15)" if case == "free" else f"{case}: (16)")
+    lims = [sea[["k_max_printed", "k_max_computed"]].min().min(), sea[["k_max_printed", "k_max_computed"]].max().max()]
+    ax.plot(lims, lims, "k-", lw=0.8, label="computed = printed")
+    ax.set_xlabel(r"printed bound on $k_d^*$ [1/s$^2$]")
+    ax.set_ylabel(r"largest stable $k_d^*$ from eigenvalues/passivity [1/s$^2$]")
+    ax.set_title("SEA stability limits vs the printed bounds (15), (16)")
+    ax.legend(fontsize=8)
+    figs["sea_stability"] = fig
+
+    tk = out.tables["tasks"].frame
+    for task, title, name in (("stance", "Fig. 7 analogue: stabilisation (stance) task", "fig7_stance"),
+                              ("swing", "Fig. 8 analogue: swing task", "fig8_swing")):
+        sel = tk[tk.task == task]
+        fig = Figure(figsize=(9.6, 6.0), layout="constrained")
+        axes = fig.subplots(2, 2)
+        axes[0, 0].plot(sel.t, np.degrees(sel.q), "k")
+        axes[0, 0].set(xlabel="time [s]", ylabel="joint angle q [deg]")
+        axes[0, 1].plot(sel.t, sel.q_m, "tab:blue")
+        axes[0, 1].set(xlabel="time [s]", ylabel=r"slider $q_m$ [-]")
+        if task == "stance":
+            valid = sel[sel.stiffness_valid]
+            axes[1, 0].plot(valid.t, valid.stiffness_estimate, "tab:green")
+            axes[1, 0].set(xlabel="time [s]", ylabel="stiffness estimate M/q [Nm/rad]")
+        else:
+            axes[1, 0].plot(sel.t, sel.torque, "tab:green")
+            axes[1, 0].set(xlabel="time [s]", ylabel="actuator torque [Nm]")
+        axes[1, 1].plot(sel.t, sel.power, "tab:red", label="electrical")
+        axes[1, 1].plot(sel.t, sel.power_mechanical, "tab:red", ls=":", label="mechanical at the slider")
+        axes[1, 1].set(xlabel="time [s]", ylabel="motor power [W]")
+        axes[1, 1].legend(fontsize=8)
+        fig.suptitle(title)
+        figs[name] = fig
+    return figs

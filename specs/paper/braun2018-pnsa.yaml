@@ -18,19 +18,57 @@ actuator:
     R: 0.016         # m, Fig. 6 caption
     r: 0.006         # m, Fig. 6 caption
     k_c: 21900.0     # N/m, Fig. 6 caption
-  a: 0.0286          # m, derived from C.5 (see notes)
-  e: 0.020           # m, chosen (see notes)
+  a: 0.030           # m, starting value of the calibration (see notes)
+  e: 0.020           # m, starting value of the calibration (see notes)
+calibration:
+  model: exact
+  unknowns:
+    - {name: a, lower: 0.005, upper: 0.20, initial: 0.030}
+    - {name: e, lower: 0.000, upper: 0.60, initial: 0.020}
+  targets:
+    - {name: k_a_origin_qm_zero, wanted: -1.9, weight: 1.0, source: "C.5"}
+    - {name: q_m0, wanted: 0.6, weight: 1.0, source: "Sec. V-B"}
+    - {name: stiffness_log_slope, wanted: -3.0, weight: 0.5, source: "Sec. V-A"}
 analytic:
   q_m_points: 191
   q_m_max: 0.95
   q_max: 0.5
   q_points: 121
   q_m_curves: [0.0, 0.2, 0.4, 0.6, 0.8]
+mechanism:
+  q_max: 1.0
+  q_points: 121
+  q_m_max: 0.9
+  q_m_points: 11
+  sweep_points: 37
+  unilateral: true
+  imperfection_torque: 0.0
+dynamics:
+  efficiency: 0.81   # C.8: 90 % motor x 90 % ball screw
+  stance:
+    mass: 0.5          # kg
+    com_distance: 0.2  # m
+    extra_moment: 0.1  # Nm
+    damping: 0.5       # N m s/rad
+    slider: {levels: [0.58, 0.78, 0.58], holds: [1.0, 2.0, 2.0], ramps: [2.0, 2.0]}
+  swing:
+    mass: 0.3          # kg
+    com_distance: 0.15 # m
+    thigh_angle: 0.3   # rad
+    damping: 0.1       # N m s/rad
+    slider: {levels: [0.78, 0.0, 0.9], holds: [0.3, 0.4, 0.5], ramps: [0.6, 0.8]}
 notes:
-  actuator.e: >
-    Not given in the paper. Chosen as about a quarter of L0, a connector compact enough for the
-    prototype's photograph (Fig. 4(a)); the mechanism stage calibrates it against the paper's reported
-    figures.
   actuator.a: >
-    Not given in the paper. Solved from C.5, k_a(0, q_m = 0) = k_I1(0) + k_II1 = -1.9 Nm/rad, with the
-    closed forms (23) and (27) and the chosen e.
+    Not given in the paper. Calibrated (exact model) against C.5, the mode switch near q_m = 0.6 and the
+    (1 - q_m)^-3 stiffness growth; 30 mm is only the starting value.
+  actuator.e: >
+    Not given in the paper. Calibrated with a; the bound of 0.6 m is deliberately loose so that the fit
+    shows what the reported figures require (the report flags a connector longer than 2 L0 as implausible).
+  dynamics.stance.mass: >
+    Not given in the paper; with the calibrated design k_a(0, 0.78) is only about 2.7 Nm/rad, so the load
+    (0.5 kg at 0.2 m, about 1 Nm/rad of gravity stiffness) keeps the joint near 0 at q_m = 0.78 and lets it
+    deflect at 0.58, as in Fig. 7(a).
+  dynamics.swing.mass: Not given in the paper; a light shank so the knee flexes in the negative-stiffness mode.
+  dynamics.swing.slider: >
+    The paper moves the slider 0.78 -> 0 -> 1; q_m = 1 leaves no active leaf (singular), so the return
+    stops at 0.9, the largest slider position the mechanism stage models.
