@@ -7,7 +7,9 @@ reruns only the stages that read it and those downstream").
 from __future__ import annotations
 
 import copy
+import inspect
 import dataclasses
+from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
@@ -29,19 +31,30 @@ def parse(change=None):
     return spec_mod.parse(data)
 
 
-def key(spec, stage="analytic", upstream=None):
-    return graph.cache_key(graph.key_inputs(graph.BY_NAME[stage], spec, upstream or {}))
+def key(spec, stage="analytic"):
+    """The stage's cache key as the runner computes it: upstream keys first, in registry order."""
+    keys: dict[str, str] = {}
+    for s in graph.select(spec):
+        keys[s.name] = graph.cache_key(graph.key_inputs(s, spec, keys))
+    return keys[stage]
 
 
 # ----------------------------------------------------------------------------------------------
 # Selection and order
 
 
+def _closed_and_ordered(selected):
+    names = [s.name for s in selected]
+    for i, s in enumerate(selected):
+        assert set(s.needs) <= set(names[:i]), (s.name, s.needs, names)
+    return names
+
+
 def test_select_real_registry():
-    assert [s.name for s in graph.select(parse())] == ["analytic"]
+    assert "analytic" in _closed_and_ordered(graph.select(parse()))
     assert graph.select(spec_mod.parse({"name": "nothing"})) == []
-    explicit = parse(lambda d: d.__setitem__("stages", ["analytic"]))
-    assert [s.name for s in graph.select(explicit)] == ["analytic"]
+    explicit = _closed_and_ordered(graph.select(parse(lambda d: d.__setitem__("stages", ["analytic"]))))
+    assert explicit[-1] == "analytic"
 
 
 def test_registry_is_in_dependency_order_and_consistent_with_the_spec():
@@ -162,3 +175,40 @@ def test_any_actuator_value_enters_the_key(field, factor):
         node[name] = node[name] * factor
 
     assert key(parse(change)) != key(parse())
+
+
+def _code_hash_in(package_root) -> str:
+    import subprocess
+    import sys
+
+    code = "from pnsa_cli.pipeline.graph import code_hash; print(code_hash('analytic'))"
+    proc = subprocess.run(
+        [sys.executable, "-c", code], env={"PYTHONPATH": str(package_root), "PATH": "/usr/bin:/bin"},
+        capture_output=True, text=True, timeout=120, check=True,
+    )
+    return proc.stdout.strip()
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="graph.py code_hash hashes only inspect.getsource(stage.run) and (stage.figures), not the helpers they "
+    "call (stages._analytic_metrics/_analytic_tables/..., figures._figure): editing a helper reuses stale cache entries",
+)
+def test_code_hash_covers_the_helpers_a_stage_calls(tmp_path):
+    """Copy the package, change one metric's description in stages._analytic_metrics (which changes the
+    stage's output), and compare code_hash('analytic') of the two copies in fresh interpreters."""
+    import shutil
+
+    import pnsa_cli
+    from pnsa_cli.pipeline import stages
+
+    src = Path(pnsa_cli.__file__).parent
+    before, after = tmp_path / "before", tmp_path / "after"
+    for root in (before, after):
+        shutil.copytree(src, root / "pnsa_cli", ignore=shutil.ignore_patterns("__pycache__"))
+    target = after / "pnsa_cli" / "pipeline" / "stages.py"
+    text = target.read_text()
+    helper = inspect.getsource(stages._analytic_metrics)
+    assert helper in text and '"cam stiffness at the origin (27)"' in helper
+    target.write_text(text.replace(helper, helper.replace('"cam stiffness at the origin (27)"', '"cam stiffness (27), edited"')))
+    assert _code_hash_in(before) != _code_hash_in(after)

@@ -40,7 +40,7 @@ def cache_entries(cache_root, stage="analytic"):
 
 def test_first_run_misses_rerun_hits_force_misses(paper_runs):
     base, rerun, forced = (manifest(paper_runs.base), manifest(paper_runs.rerun), manifest(paper_runs.forced))
-    assert [s["cache"] for s in base["stages"].values()] == ["miss"]
+    assert "analytic" in base["stages"] and all(s["cache"] == "miss" for s in base["stages"].values())
     assert set(rerun["stages"]) == set(base["stages"]) and all(s["cache"] == "hit" for s in rerun["stages"].values())
     assert all(s["cache"] == "miss" for s in forced["stages"].values())
     for m in (base, rerun, forced):
@@ -62,15 +62,18 @@ def test_changed_value_reruns_and_explain_names_the_field(paper_runs):
     assert kc["stages"]["analytic"]["cache"] == "miss"
     assert kc["stages"]["analytic"]["key"] != manifest(paper_runs.base)["stages"]["analytic"]["key"]
     why = "runs: spec values changed (actuator.cam.k_c: 21900.0 -> 25000.0)"
-    assert kc["stages"]["analytic"]["explain"] == why
+    readers = [n for n in kc["stages"] if any(r in ("actuator", "actuator.cam", "actuator.cam.k_c") for r in graph.BY_NAME[n].reads)]
+    assert readers, "no stage reads actuator.cam.k_c"
+    for name in readers:  # the stage that reads the value names it; stages downstream say their upstream changed
+        assert kc["stages"][name]["explain"] == why
     assert f"    {why}" in paper_runs.kc_cli.out_lines
     assert "    reused: an identical entry is in the cache" in paper_runs.rerun_cli.out_lines
-    assert manifest(paper_runs.forced)["stages"]["analytic"]["explain"] == "reruns: --force"
+    assert all(s["explain"] == "reruns: --force" for s in manifest(paper_runs.forced)["stages"].values())
 
 
 def test_run_output_lines(paper_runs):
     lines = paper_runs.rerun_cli.out_lines
-    assert lines[0].split()[:2] == ["analytic", "hit"]
+    assert ["analytic", "hit"] in [line.split()[:2] for line in lines]
     assert lines[-1] == f"run {paper_runs.rerun.name}: complete -> {paper_runs.rerun}"
 
 
@@ -270,3 +273,21 @@ def test_keyboard_interrupt_exits_130_saying_interrupted(tmp_path, monkeypatch):
     _patch_analytic(monkeypatch, run=_interrupted)
     r = run_main("run", SMALL_SPEC, "--out", tmp_path / "runs", "-q")
     assert (r.code, r.err_lines[:1]) == (130, ["interrupted"])
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="store.py Cache.save: when an entry for the key exists, os.rename fails and the fresh result is thrown "
+    "away, so `--force` recomputes but then copies the existing (here corrupt) entry into the run and fails",
+)
+def test_force_repairs_a_corrupt_cache_entry(tmp_path, paper_runs):
+    out = tmp_path / "runs"
+    out.mkdir()
+    shutil.copytree(paper_runs.cache, out / ".cache")
+    key = manifest(paper_runs.base)["stages"]["analytic"]["key"]
+    (out / ".cache" / "analytic" / key / "stiffness.parquet").write_bytes(b"not parquet")  # e.g. a disk error
+    r = run_main("run", SMALL_SPEC, "--out", out, "-q", "--force")
+    assert r.code == 0, r.stderr
+    run_dir = _only_run(out)
+    assert manifest(run_dir)["tables"] == manifest(paper_runs.base)["tables"]

@@ -21,9 +21,9 @@ from tests.conftest import SMALL_SPEC, run_main
 IMG = re.compile(r"<img\b[^>]*\bsrc=(['\"])(.*?)\1", re.S)
 
 
-def _metrics(run_dir):
+def _metrics(run_dir, stage="analytic"):
     t = pq.read_table(run_dir / "metrics.parquet").to_pydict()
-    return dict(zip(t["metric"], t["value"], strict=True))
+    return {m: v for s, m, v in zip(t["stage"], t["metric"], t["value"], strict=True) if s == stage}
 
 
 @pytest.fixture(params=["base", "rerun"])
@@ -38,9 +38,9 @@ def test_report_is_self_contained(report):
     lowered = page.lower()
     for needle in ("src=\"http", "src='http", "href=\"http", "href='http", "<script", "<link", "@import", "url("):
         assert needle not in lowered, needle
-    figures = sorted((run_dir / "analytic" / "figures").glob("*.png"))
+    figures = sorted(run_dir.glob("*/figures/*.png"))
     sources = [m.group(2) for m in IMG.finditer(page)]
-    assert len(sources) == len(figures) == 3
+    assert len(sources) == len(figures) and len(list((run_dir / "analytic" / "figures").glob("*.png"))) == 3
     embedded = set()
     for src in sources:
         assert src.startswith("data:image/png;base64,"), src[:40]

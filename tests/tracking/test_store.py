@@ -23,6 +23,7 @@ import yaml
 from pnsa_cli import __version__
 from pnsa_cli import spec as spec_mod
 from pnsa_cli.errors import StoreError
+from pnsa_cli.pipeline import graph
 from pnsa_cli.tracking import store
 from tests.conftest import REPO, SMALL_SPEC
 
@@ -38,8 +39,14 @@ def run_dir(request, paper_runs):
 
 
 def test_layout(run_dir):
+    stages = list(manifest(run_dir)["stages"])
+    assert "analytic" in stages
     top = sorted(p.name for p in run_dir.iterdir())
-    assert top == ["analytic", "manifest.json", "metrics.parquet", "report.html", "spec.yaml"]
+    assert top == sorted(["manifest.json", "metrics.parquet", "report.html", "spec.yaml", *stages])
+    for name in stages:
+        files = {p.name for p in (run_dir / name).iterdir()}
+        tables = {f"{t}.parquet" for t in graph.BY_NAME[name].tables}
+        assert files - {"figures"} == tables | {"stage.json"}, name
     stage = sorted(p.name for p in (run_dir / "analytic").iterdir())
     assert stage == ["curves.parquet", "figures", "minimal.parquet", "reproduction.parquet", "stage.json", "stiffness.parquet"]
 
@@ -62,16 +69,18 @@ def test_manifest_fields(run_dir):
         assert env["packages"][pkg] == metadata.version(pkg)
     assert re.fullmatch(r"[0-9a-f]{40}", env["git"]["commit"])  # the tests run in a git checkout
     assert isinstance(env["git"]["dirty"], bool)
-    (name, stage), = m["stages"].items()
-    assert name == "analytic"
-    assert stage["status"] == "complete" and stage["cache"] in ("hit", "miss")
-    assert isinstance(stage["seconds"], float | int) and stage["seconds"] >= 0
-    assert re.fullmatch(r"[0-9a-f]{20}", stage["key"])
+    assert "analytic" in m["stages"]
+    for stage in m["stages"].values():
+        assert stage["status"] == "complete" and stage["cache"] in ("hit", "miss")
+        assert isinstance(stage["seconds"], float | int) and stage["seconds"] >= 0
+        assert re.fullmatch(r"[0-9a-f]{20}", stage["key"])
 
 
 def test_manifest_table_hashes_match_the_files(run_dir):
     hashes = manifest(run_dir)["tables"]
-    assert sorted(hashes) == [f"analytic/{t}.parquet" for t in ("curves", "minimal", "reproduction", "stiffness")]
+    expected = {f"{n}/{t}.parquet" for n in manifest(run_dir)["stages"] for t in graph.BY_NAME[n].tables}
+    assert set(hashes) == expected
+    assert {f"analytic/{t}.parquet" for t in ("curves", "minimal", "reproduction", "stiffness")} <= expected
     for rel, h in hashes.items():
         assert store.table_hash(store.read_table(run_dir / rel)) == h, rel
 
@@ -90,17 +99,21 @@ def test_metrics_parquet_columns_and_types(run_dir):
     assert schema.names[:4] == ["stage", "metric", "value", "unit"]
     assert schema.field("value").type == pa.float64()
     frame = pq.read_table(run_dir / "metrics.parquet").to_pandas()
-    assert len(frame) > 0 and set(frame["stage"]) == {"analytic"}
-    assert frame["metric"].is_unique
+    stages = list(manifest(run_dir)["stages"])
+    assert len(frame) > 0 and set(frame["stage"]) <= set(stages) and "analytic" in set(frame["stage"])
+    assert not frame.duplicated(["stage", "metric"]).any()
     assert np.isfinite(frame["value"]).all()
-    stage_metrics = {m["name"]: m["value"] for m in json.loads((run_dir / "analytic" / "stage.json").read_text())["metrics"]}
-    assert dict(zip(frame["metric"], frame["value"], strict=True)) == pytest.approx(stage_metrics, rel=0, abs=0)
-    assert {"k_total_min", "q_m0_analytic", "k_II1"} <= set(frame["metric"])
+    stage_metrics = {
+        (n, m["name"]): m["value"] for n in stages for m in json.loads((run_dir / n / "stage.json").read_text())["metrics"]
+    }
+    table = dict(zip(zip(frame["stage"], frame["metric"], strict=True), frame["value"], strict=True))
+    assert table == stage_metrics
+    assert {"k_total_min", "q_m0_analytic", "k_II1"} <= set(frame[frame["stage"] == "analytic"]["metric"])
 
 
 def test_every_parquet_column_has_a_unit_and_the_run_id(run_dir):
     files = sorted(run_dir.rglob("*.parquet"))
-    assert len(files) == 5
+    assert len(files) == 1 + len(manifest(run_dir)["tables"])
     run_id = manifest(run_dir)["run_id"]
     for path in files:
         schema = pq.read_schema(path)
@@ -113,8 +126,8 @@ def test_every_parquet_column_has_a_unit_and_the_run_id(run_dir):
             assert f.metadata[b"unit"].decode() == units[f.name]
             if pa.types.is_floating(f.type) or pa.types.is_integer(f.type):
                 assert f.metadata[b"unit"], f"{path.name}:{f.name} is numeric but has no unit"
-        if path.parent.name == "analytic":
-            assert meta[b"pnsa.stage"] == b"analytic"
+        if path.parent != run_dir:
+            assert meta[b"pnsa.stage"].decode() == path.parent.name
 
 
 def test_readme_documents_the_table_columns_and_units(run_dir):
@@ -144,7 +157,8 @@ def test_stiffness_table_values_are_the_closed_forms(paper_runs):
     st = pq.read_table(paper_runs.base / "analytic" / "stiffness.parquet").to_pandas()
     assert np.allclose(st["k_a0"], st["k_I1"] + st["k_II1"], rtol=1e-12, atol=1e-12)
     assert st["q_m"].iloc[0] == 0.0 and len(st) == 41  # tests/specs/small.yaml: q_m_points 41
-    metrics = pq.read_table(paper_runs.base / "metrics.parquet").to_pandas().set_index("metric")["value"]
+    metrics = pq.read_table(paper_runs.base / "metrics.parquet").to_pandas()
+    metrics = metrics[metrics["stage"] == "analytic"].set_index("metric")["value"]
     assert metrics["k_total_min"] == st["k_a0"].iloc[0]
 
 
