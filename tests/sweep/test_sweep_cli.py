@@ -1,0 +1,291 @@
+"""`pnsa sweep` / `pnsa sweeps` from the command line: validation before anything runs (exit 2),
+selection output and selection.json, figures, listing, diff between points, and resume after SIGKILL.
+
+Expected messages are those `pnsa validate` prints for the same value (checked side by side), with
+the point index in front (issue 8: "every point validated before anything runs, with the same
+one-line errors as pnsa validate").
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from pnsa_cli.tracking import store
+from tests.conftest import REPO, SMALL_SPEC
+
+FAST_CLI = Path(__file__).resolve().parent / "fast_cli.py"
+
+
+def sweep_dirs(out: Path) -> list[Path]:
+    root = out / "sweeps"
+    return sorted(root.iterdir()) if root.is_dir() else []
+
+
+def published(out: Path) -> list[Path]:
+    if not out.is_dir():
+        return []
+    return sorted(
+        p
+        for p in out.iterdir()
+        if not p.name.startswith(".") and p.name != "sweeps" and (p / "manifest.json").is_file()
+    )
+
+
+# ----------------------------------------------------------------------------------------------
+# Validation: exit 2, nothing run
+
+
+@pytest.mark.parametrize(
+    ("grid", "expected"),
+    [
+        (["actuator.cam.kc=1000,2000"], ["points 0-1: actuator.cam.kc: unknown field (did you mean 'k_c'?)"]),
+        (
+            ["actuator.cam.k_c=soft,20000,hard"],
+            [
+                "point 0: actuator.cam.k_c: must be a number N/m (got 'soft')",
+                "point 2: actuator.cam.k_c: must be a number N/m (got 'hard')",
+            ],
+        ),
+        (["actuator.cam.k_c=-5,20000"], ["point 0: actuator.cam.k_c: must be > 0 N/m (got -5)"]),
+        (
+            ["analytic.q_points=11:21:3", "actuator.a=-1:0.03:2"],
+            [
+                "points 0, 2, 4: actuator.a: must be > 0 m (got -1.0)",
+            ],
+        ),
+        (
+            ["analytic.q_points=10:20:4"],
+            [
+                "point 1: analytic.q_points: must be an integer (got 13.3333333333333)",
+                "point 2: analytic.q_points: must be an integer (got 16.6666666666667)",
+            ],
+        ),
+        (["actuator.a=1:2"], ["--grid actuator.a: a range is start:stop:count or start:stop:count:log (got '1:2')"]),
+        (["actuator.a=0.1:0.2:zero"], ["--grid actuator.a: range count must be an integer >= 1 (got 'zero')"]),
+        (
+            ["actuator.a=0.02,0.03;actuator.e=0.01"],
+            [
+                "--grid 'actuator.a=0.02,0.03;actuator.e=0.01': zipped parameters must have the same number of values "
+                "(actuator.a has 2, actuator.e has 1)",
+            ],
+        ),
+        (["name.first=1"], ["point 0: name.first: cannot set inside 'name', which is not a section"]),
+    ],
+)
+def test_bad_grids_exit_2_before_anything_runs(tmp_path, sweep_cli, grid, expected):
+    out = tmp_path / "runs"
+    args = [a for g in grid for a in ("--grid", g)]
+    res = sweep_cli("sweep", SMALL_SPEC, *args, "--out", out, "-q")
+    assert res.code == 2, res.stderr
+    assert res.err_lines == expected
+    assert not out.exists()  # nothing ran, no folder made
+
+
+def test_point_errors_are_the_validate_errors(sweep_cli, cli):
+    bad = sweep_cli(
+        "sweep", SMALL_SPEC, "--grid", "actuator.cam.k_c=-5", "--grid", "analytic.q_points=2.5", "--dry-run"
+    )
+    ref = cli("validate", SMALL_SPEC, "--set", "actuator.cam.k_c=-5", "--set", "analytic.q_points=2.5")
+    assert bad.code == ref.code == 2
+    assert bad.err_lines == [f"point 0: {line}" for line in ref.err_lines]
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["--where", "q_m0 > 0.4"], "--where: constraints select a design only with --best metric=min|max"),
+        (["--best", "k_total_min=lowest"], "--best: goal must be min or max (got 'lowest')"),
+        (["--best", "k=min", "--where", "import os"], "--where: expected name op number, got 'import os'"),
+        (["--workers", "0"], "--workers: must be >= 1 (got 0)"),
+        (["--scheduler", "tcp://x:1", "--dask", "local"], "--scheduler: give either --scheduler ADDRESS"),
+    ],
+)
+def test_bad_options_exit_2(tmp_path, sweep_cli, args, expected):
+    res = sweep_cli("sweep", SMALL_SPEC, "--grid", "actuator.a=0.02", "--out", tmp_path / "runs", "-q", *args)
+    assert res.code == 2 and len(res.err_lines) == 1 and res.err_lines[0].startswith(expected), res.stderr
+
+
+def test_example_sweep_files_are_valid(sweep_cli):
+    base = REPO / "specs" / "sweeps" / "pnsa-analytic.yaml"
+    counts = {}
+    for f in sorted((REPO / "specs" / "sweeps").glob("*.yml")):
+        res = sweep_cli("sweep", base, "--sweep-file", f, "--dry-run")
+        assert res.code == 0, (f, res.stderr)
+        counts[f.name] = int(res.out_lines[-1].split()[0])
+    assert counts == {"pnsa-cam-arm.yml": 21, "pnsa-leaf-preload.yml": 16}
+
+
+# ----------------------------------------------------------------------------------------------
+# A small sweep: selection, figures, listing, diff
+
+
+@pytest.fixture(scope="module")
+def small_sweep(tmp_path_factory):
+    from pnsa_cli import cli
+    from pnsa_cli import sweep_cli as sc
+    from tests.conftest import run_main
+
+    sc.register(cli.app, cli.load_spec)
+    out = tmp_path_factory.mktemp("cli") / "runs"
+    res = run_main(
+        "sweep",
+        SMALL_SPEC,
+        "--grid",
+        "actuator.cam.k_c=16000:28000:4",
+        "--grid",
+        "actuator.a=0.025,0.03,0.035",
+        "--workers",
+        "2",
+        "--out",
+        out,
+        "-q",
+        "--best",
+        "k_total_min=min",
+        "--where",
+        "q_m0_analytic>0.3",
+        "--metric",
+        "k_total_min",
+        "--metric",
+        "q_m0_analytic",
+    )
+    return out, res
+
+
+def test_selection_is_printed_stored_and_correct(small_sweep):
+    out, res = small_sweep
+    assert res.code == 0, res.stderr
+    [d] = sweep_dirs(out)
+    t = store.read_table(d / "sweep.parquet").frame
+    feasible = t[(t.status == "complete") & (t.q_m0_analytic > 0.3)]
+    best = feasible.loc[feasible.k_total_min.idxmin()]  # brute force over the stored table
+    sel = json.loads((d / "selection.json").read_text())
+    assert sel["point"] == int(best.point) and sel["run_id"] == best.run_id and sel["value"] == best.k_total_min
+    assert sel["feasible"] == len(feasible) and sel["candidates"] == 12 and sel["where"] == ["q_m0_analytic > 0.3"]
+    line = [x for x in res.out_lines if x.startswith("best ")]
+    assert line and f"point {int(best.point)} " in line[0] and best.run_id in line[0]
+    info = json.loads((d / "sweep.json").read_text())
+    assert info["selection"]["point"] == sel["point"] and info["best"] == "k_total_min=min"
+
+
+def test_figures_are_written(small_sweep):
+    out, _ = small_sweep
+    [d] = sweep_dirs(out)
+    names = sorted(p.name for p in (d / "figures").iterdir())
+    assert names == sorted(
+        f"{n}.{ext}"
+        for n in ("vs_actuator_cam_k_c", "vs_actuator_a", "heatmap_actuator_cam_k_c__actuator_a")
+        for ext in ("png", "svg")
+    )
+    assert json.loads((d / "sweep.json").read_text())["figures"] == [
+        "vs_actuator_cam_k_c",
+        "vs_actuator_a",
+        "heatmap_actuator_cam_k_c__actuator_a",
+    ]
+
+
+def test_sweeps_lists_and_points_diff(small_sweep, sweep_cli, cli):
+    out, _ = small_sweep
+    listing = sweep_cli("sweeps", "--out", out)
+    [d] = sweep_dirs(out)
+    assert listing.code == 0 and d.name in listing.stdout and "complete" in listing.stdout
+    t = store.read_table(d / "sweep.parquet").frame
+    res = cli("diff", t.run_id[0], t.run_id[11], "--out", out, "--format", "json")
+    assert res.code == 0, res.stderr
+    diff = json.loads(res.stdout)
+    assert "k_II1" in {m["metric"] for m in diff["metrics"]}  # k_c changed between them
+    assert {s["path"] for s in diff["spec"]} >= {"actuator.cam.k_c", "actuator.a"}
+
+
+def test_unknown_best_metric_after_the_run_exits_2_and_keeps_the_points(tmp_path, sweep_cli):
+    out = tmp_path / "runs"
+    res = sweep_cli(
+        "sweep",
+        SMALL_SPEC,
+        "--grid",
+        "actuator.a=0.02,0.03",
+        "--workers",
+        "1",
+        "--out",
+        out,
+        "-q",
+        "--no-figures",
+        "--best",
+        "k_total_mni=min",
+    )
+    assert res.code == 2
+    assert res.err_lines == [
+        "--best/--where k_total_mni: not a metric or swept value of this sweep (did you mean 'k_total_min'?)"
+    ]
+    [d] = sweep_dirs(out)
+    assert json.loads((d / "sweep.json").read_text())["status"] == "complete" and len(published(out)) == 2
+
+
+# ----------------------------------------------------------------------------------------------
+# Resume after SIGKILL
+
+
+def test_killed_sweep_resumes_without_recomputing_completed_points(tmp_path, sweep_cli):
+    out = tmp_path / "runs"
+    args = [
+        "sweep",
+        str(SMALL_SPEC),
+        "--grid",
+        "actuator.cam.k_c=15000:30000:4",
+        "--grid",
+        "actuator.a=0.02,0.025,0.03",
+        "--workers",
+        "1",
+        "--out",
+        str(out),
+        "-q",
+        "--no-figures",
+    ]
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.Popen(
+        [sys.executable, str(FAST_CLI), *args], cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while len(published(out)) < 4:
+            assert proc.poll() is None, f"sweep ended before it could be killed: {proc.stderr.read().decode()}"
+            assert time.monotonic() < deadline, "sweep too slow to reach 4 points"
+            time.sleep(0.02)
+        still_running = proc.poll() is None
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.stderr.close()
+    assert still_running
+    before = {json.loads((d / "manifest.json").read_text())["spec_hash"] for d in published(out)}
+    assert 4 <= len(before) < 12
+    [d] = sweep_dirs(out)
+    assert json.loads((d / "sweep.json").read_text())["status"] == "running"  # SIGKILL: nobody could update it
+    cached_keys = {p.name for p in (out / ".cache" / "analytic").iterdir() if not p.name.startswith(".")}
+    first_runs = set(published(out))
+
+    res = sweep_cli(*args)  # the same command again
+    assert res.code == 0, res.stderr
+    assert sweep_dirs(out) == [d]  # resumed into the same folder
+    info = json.loads((d / "sweep.json").read_text())
+    assert info["status"] == "complete" and len(info["attempts"]) == 2 and info["done"] == 12
+    new_runs = [r for r in published(out) if r not in first_runs]
+    assert len(new_runs) == 12
+    hits = set()
+    for r in new_runs:
+        m = json.loads((r / "manifest.json").read_text())
+        stage = m["stages"]["analytic"]
+        assert stage["cache"] == ("hit" if stage["key"] in cached_keys else "miss")
+        if stage["cache"] == "hit":
+            hits.add(m["spec_hash"])
+    assert before <= hits  # every point completed before the kill came from the cache
+    assert info["cached"] == len(hits) and info["cached"] < 12
