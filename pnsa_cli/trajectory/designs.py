@@ -20,8 +20,8 @@ import numpy as np
 from pnsa_cli.robot.model import Robot
 from pnsa_cli.springs import cost as sc
 from pnsa_cli.tolerances import (
-    TRAJ_DEFAULT_NT, TRAJ_DEFAULT_SPRING_N, TRAJ_GAUSS_POINTS, TRAJ_LAMBDA_NONLINEAR, TRAJ_PROFILE_POINTS,
-    TRAJ_SQP_FTOL, TRAJ_SQP_MAXITER,
+    TRAJ_DEFAULT_NT, TRAJ_DEFAULT_SPRING_N, TRAJ_FIG6_LAMBDAS, TRAJ_FIG7_MIN_STIFFNESS, TRAJ_GAUSS_POINTS,
+    TRAJ_LAMBDA_NONLINEAR, TRAJ_PROFILE_POINTS, TRAJ_SQP_FTOL, TRAJ_SQP_MAXITER,
 )
 from pnsa_cli.trajectory.cost import SpringOptions, TrajectoryCost
 from pnsa_cli.trajectory.hermite_traj import StopWindow, parameterize, time_grid
@@ -77,7 +77,7 @@ class DesignComparison:
     rows : tuple of (trajectory, design) in table order (initial none/linear/nonlinear, optimal ...);
     results : tuple of DesignResult in the same order; mean_abs_u : (6, n) [N m]; C11 : (6,) [N² m² s];
     q_min, q_max : spring ranges [rad]; n_spring : N; lam_nonlinear : (n,) λ of the nonlinear design;
-    n_t : trajectory intervals; T : period [s].
+    n_t : trajectory intervals; T : period [s]; n_gauss : Gauss points per interval of the optimisation grid.
     """
 
     rows: tuple[tuple[str, str], ...]
@@ -90,6 +90,7 @@ class DesignComparison:
     lam_nonlinear: np.ndarray
     n_t: int
     T: float
+    n_gauss: int
 
     def get(self, trajectory: str, design: str) -> DesignResult:
         return self.results[self.rows.index((trajectory, design))]
@@ -171,8 +172,16 @@ def compare_designs(
     return DesignComparison(
         rows=tuple(rows), results=tuple(results), mean_abs_u=np.array([r.mean_abs_u for r in results]),
         C11=np.array([r.C11 for r in results]), q_min=q_min, q_max=q_max, n_spring=int(n_spring), lam_nonlinear=lam,
-        n_t=int(n_t), T=float(T),
+        n_t=int(n_t), T=float(T), n_gauss=int(n_gauss),
     )
+
+
+def design_cost(comparison: DesignComparison, robot: Robot, design: str = "nonlinear") -> TrajectoryCost:
+    """The TrajectoryCost a comparison used for ``design`` (same grid, spring ranges, N, λ), e.g. to run
+    lambda_sweep / constrained_spring on comparison.get("optimal", "nonlinear").X (Figs. 6, 7)."""
+    grid = time_grid(comparison.T, comparison.n_t, comparison.n_gauss)
+    return TrajectoryCost(robot, grid, spring_options(design, comparison.q_min, comparison.q_max,
+                                                      comparison.n_spring, comparison.lam_nonlinear))
 
 
 @dataclass(frozen=True)
@@ -190,7 +199,7 @@ class LambdaSweep:
     curvature: np.ndarray
 
 
-def lambda_sweep(cost: TrajectoryCost, X: np.ndarray, lambdas, joint: int = 0,
+def lambda_sweep(cost: TrajectoryCost, X: np.ndarray, lambdas=TRAJ_FIG6_LAMBDAS, joint: int = 0,
                  n_points: int = TRAJ_PROFILE_POINTS) -> LambdaSweep:
     """Spring ``joint``'s optimal profile on the fixed trajectory X for each λ_joint (Fig. 6).
 
@@ -254,7 +263,7 @@ class ConstrainedSpring:
     C_unconstrained: float
 
 
-def constrained_spring(cost: TrajectoryCost, X: np.ndarray, points, k_min, joint: int = 0,
+def constrained_spring(cost: TrajectoryCost, X: np.ndarray, points, k_min=TRAJ_FIG7_MIN_STIFFNESS, joint: int = 0,
                        n_points: int = TRAJ_PROFILE_POINTS) -> ConstrainedSpring:
     """Re-design spring ``joint`` of a nonlinear design with stiffness lower bounds (63) on the fixed X (Fig. 7)."""
     sp = cost.springs

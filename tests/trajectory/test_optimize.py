@@ -72,6 +72,7 @@ def test_multistart_keeps_the_best_and_reports_spread(setup):
         assert m.start_names[0] == "initial" and len(m.final_costs) == 2
 
 
+@pytest.mark.slow
 def test_compare_designs_orders_as_table2(setup, record_property):
     # Table 2's qualitative content: springs help, nonlinear beats linear, co-optimising helps each design
     robot, W, *_ = setup
@@ -94,6 +95,9 @@ def test_compare_designs_orders_as_table2(setup, record_property):
                                              for (t, d), m in zip(res.rows, res.mean_abs_u)})
     assert calls[-1] == (9, 9)
     r = res.get("optimal", "nonlinear")
+    # the comparison's own cost object reproduces the reported objective at the optimum
+    from pnsa_cli.trajectory.designs import design_cost
+    assert design_cost(res, robot, "nonlinear").evaluate(r.X, False).C == pytest.approx(r.final_costs.min(), rel=1e-12)
     assert r.q_profile.shape == r.w_profile.shape == r.stiffness_profile.shape
     assert r.u == pytest.approx(r.u0 - r.w)
 
