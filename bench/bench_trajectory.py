@@ -15,8 +15,6 @@ import platform
 import time
 from pathlib import Path
 
-import numpy as np
-
 from pnsa_cli.trajectory.cost import TrajectoryCost
 from pnsa_cli.trajectory.designs import spring_options
 from pnsa_cli.trajectory.hermite_traj import parameterize, time_grid
@@ -39,9 +37,20 @@ def run(robot, n_t: int, gradient: str, design: str = "nonlinear") -> dict:
     res = optimize_trajectory(cost, par, X0, robot.q_lower, robot.q_upper, gradient=gradient, maxiter=MAXITER)
     dt, dc = time.perf_counter() - t0, time.process_time() - c0
     return {
-        "n_t": n_t, "gradient": gradient, "design": design, "n_free": int(par.n_free), "seconds": dt, "cpu_seconds": dc,
-        "C_start": res.C_start, "C_final": res.result.C, "converged": res.converged, "message": res.message,
-        "n_iter": res.n_iter, "n_fev": res.n_fev, "n_jev": res.n_jev, "cost_evaluations": cost.n_evaluations,
+        "n_t": n_t,
+        "gradient": gradient,
+        "design": design,
+        "n_free": int(par.n_free),
+        "seconds": dt,
+        "cpu_seconds": dc,
+        "C_start": res.C_start,
+        "C_final": res.result.C,
+        "converged": res.converged,
+        "message": res.message,
+        "n_iter": res.n_iter,
+        "n_fev": res.n_fev,
+        "n_jev": res.n_jev,
+        "cost_evaluations": cost.n_evaluations,
     }
 
 
@@ -58,17 +67,28 @@ def main() -> None:
     out = {
         "machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine()},
         "exact_vs_fd_nt40": {
-            "exact": exact, "fd": fd, "relative_cost_difference": rel, "same_cost_within_0.1pct": bool(rel < 1e-3),
+            "exact": exact,
+            "fd": fd,
+            "relative_cost_difference": rel,
+            "same_cost_within_0.1pct": bool(rel < 1e-3),
             # CPU time of this process: the 2-core machine is shared, wall time swings 3x with the load
-            "speedup": fd["cpu_seconds"] / exact["cpu_seconds"], "speedup_wall": fd["seconds"] / exact["seconds"],
+            "speedup": fd["cpu_seconds"] / exact["cpu_seconds"],
+            "speedup_wall": fd["seconds"] / exact["seconds"],
             "target_speedup": 30.0,
         },
         "time_vs_nt": scaling,
     }
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(out, indent=2))
-    print(json.dumps({"speedup": out["exact_vs_fd_nt40"]["speedup"], "rel": rel,
-                      "times": [(s["n_t"], round(s["seconds"], 2), round(s["cpu_seconds"], 2)) for s in scaling]}))
+    print(
+        json.dumps(
+            {
+                "speedup": out["exact_vs_fd_nt40"]["speedup"],
+                "rel": rel,
+                "times": [(s["n_t"], round(s["seconds"], 2), round(s["cpu_seconds"], 2)) for s in scaling],
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

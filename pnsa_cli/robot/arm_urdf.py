@@ -59,7 +59,7 @@ class ArmParameters:
         for h, l, name in ((self.h1, self.l1, "h1"), (self.h2, self.l2, "h2"), (self.h3, self.l3, "h3")):
             if not 0.0 <= h <= l:
                 raise ValueError(f"centre of mass {name} = {h} m lies outside its link of length {l} m")
-        for lo, hi in zip(self.q_lower, self.q_upper):
+        for lo, hi in zip(self.q_lower, self.q_upper, strict=False):
             if not lo < hi:
                 raise ValueError(f"joint limits [{lo}, {hi}] rad are empty")
 

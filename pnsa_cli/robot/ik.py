@@ -46,7 +46,9 @@ def arm_geometry(robot: Robot) -> YawPitchPitchGeometry:
     o = robot.joint_origins(q0)[0]  # yaw, shoulder, elbow, end effector
     tol = ROBOT_GEOMETRY_TOL
     if np.linalg.norm(o[0]) > tol or np.linalg.norm(o[1][:2]) > tol:
-        raise ValueError("robot is not a yaw-pitch-pitch arm: yaw and shoulder joints are not on the z axis through the origin")
+        raise ValueError(
+            "robot is not a yaw-pitch-pitch arm: yaw and shoulder joints are not on the z axis through the origin"
+        )
     l1 = float(o[1][2])
     l2 = float(np.linalg.norm(o[2] - o[1]))
     l3 = float(np.linalg.norm(o[3] - o[2]))

@@ -61,7 +61,9 @@ class Robot:
             raise ValueError(f"robot has nq={model.nq} != nv={model.nv}; only 1-DOF revolute joints are supported")
         for j in range(1, model.njoints):
             if model.joints[j].nq != 1:
-                raise ValueError(f"joint {model.names[j]} has {model.joints[j].nq} coordinates; only 1-DOF joints are supported")
+                raise ValueError(
+                    f"joint {model.names[j]} has {model.joints[j].nq} coordinates; only 1-DOF joints are supported"
+                )
         if not model.existFrame(ee_frame):
             raise ValueError(f"robot has no frame named {ee_frame!r}; frames: {[f.name for f in model.frames]}")
         self.model = model
@@ -75,7 +77,7 @@ class Robot:
 
     # ------------------------------------------------------------------ loading
     @classmethod
-    def from_urdf_string(cls, xml: str, ee_frame: str = "end_effector") -> "Robot":
+    def from_urdf_string(cls, xml: str, ee_frame: str = "end_effector") -> Robot:
         """Build from URDF XML text; raise ValueError with the parser's message if it does not load."""
         try:
             model = pin.buildModelFromXML(xml)
@@ -86,7 +88,7 @@ class Robot:
         return cls(model, ee_frame)
 
     @classmethod
-    def from_urdf_file(cls, path: str | Path, ee_frame: str = "end_effector") -> "Robot":
+    def from_urdf_file(cls, path: str | Path, ee_frame: str = "end_effector") -> Robot:
         """Build from a URDF file; raise ValueError naming the file if it is missing or does not parse."""
         path = Path(path)
         if not path.is_file():
@@ -143,7 +145,9 @@ class Robot:
     def dynamic_parameters(self) -> np.ndarray:
         """Stacked Pinocchio dynamic parameters of each moving body: [m, m c_xyz, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]
         per body (inertia about the joint frame origin) [kg, kg m, kg m^2]."""
-        return np.concatenate([np.array(self.model.inertias[j].toDynamicParameters()) for j in range(1, self.model.njoints)])
+        return np.concatenate(
+            [np.array(self.model.inertias[j].toDynamicParameters()) for j in range(1, self.model.njoints)]
+        )
 
     # ------------------------------------------------------------------ kinematics
     def forward_kinematics(self, q: np.ndarray) -> np.ndarray:

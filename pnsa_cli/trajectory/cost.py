@@ -19,7 +19,7 @@ the trajectory side and the gradient.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -66,7 +66,7 @@ class SpringOptions:
                 raise ValueError("stiffness constraints apply to the nonlinear spring design only")
             if len(self.stiffness_points) != n or len(self.stiffness_min) != n:
                 raise ValueError(f"stiffness_points and stiffness_min need one tuple per joint ({n})")
-            for p, d in zip(self.stiffness_points, self.stiffness_min):
+            for p, d in zip(self.stiffness_points, self.stiffness_min, strict=False):
                 if len(p) != len(d):
                     raise ValueError("each stiffness point needs its minimum stiffness")
 
@@ -142,8 +142,9 @@ class TrajectoryCost:
         design = sc.optimal_springs(terms, sp.lam if sp.lam is not None else 0.0)
         if sp.has_constraints():
             if self._qp is None:
-                cons = qp.stiffness_constraints(self.spring_grid, [list(p) for p in sp.stiffness_points],
-                                                [list(d) for d in sp.stiffness_min])
+                cons = qp.stiffness_constraints(
+                    self.spring_grid, [list(p) for p in sp.stiffness_points], [list(d) for d in sp.stiffness_min]
+                )
                 self._qp = qp.StiffnessConstrainedSprings.for_grid(self.spring_grid, cons)
             con = self._qp.solve_design(design)
             c_act, pen = sc.evaluate_cost(terms, con.Y, sp.lam if sp.lam is not None else 0.0)
@@ -152,8 +153,11 @@ class TrajectoryCost:
 
     def evaluate(self, X: np.ndarray, gradient: bool = True) -> CostResult:
         X = np.asarray(X, dtype=float)
-        if self._last is not None and self._last_X is not None and np.array_equal(X, self._last_X) and (
-            self._last.grad is not None or not gradient
+        if (
+            self._last is not None
+            and self._last_X is not None
+            and np.array_equal(X, self._last_X)
+            and (self._last.grad is not None or not gradient)
         ):
             return self._last
         self.n_evaluations += 1
@@ -191,22 +195,37 @@ class TrajectoryCost:
             a = np.einsum("si,sij->sj", r, d.du0_dq) - r * dw
             b = np.einsum("si,sij->sj", r, d.du0_dqd)
             c = np.einsum("si,sij->sj", r, d.du0_dqdd)
-            grad = np.concatenate([
-                g.phi.T @ (wts * a[:, j]) + g.dphi.T @ (wts * b[:, j]) + g.ddphi.T @ (wts * c[:, j]) for j in range(self.n)
-            ])
+            grad = np.concatenate(
+                [
+                    g.phi.T @ (wts * a[:, j]) + g.dphi.T @ (wts * b[:, j]) + g.ddphi.T @ (wts * c[:, j])
+                    for j in range(self.n)
+                ]
+            )
         if not (np.isfinite(C) and (grad is None or np.all(np.isfinite(grad)))):
             raise NumericsError("non-finite cost or gradient of C*(X)")
         res = CostResult(
-            C=C, C11=C11, C0=C0, grad=grad, Y=Y.reshape(self.n, -1) if Y.size else np.zeros((self.n, 0)),
-            t=g.t, weights=wts, q=q, qd=qd, qdd=qdd, u0=u0, w=w, u=u,
+            C=C,
+            C11=C11,
+            C0=C0,
+            grad=grad,
+            Y=Y.reshape(self.n, -1) if Y.size else np.zeros((self.n, 0)),
+            t=g.t,
+            weights=wts,
+            q=q,
+            qd=qd,
+            qdd=qdd,
+            u0=u0,
+            w=w,
+            u=u,
             mean_abs_u=(wts[:, None] * np.abs(u)).sum(axis=0) / wts.sum(),
         )
         self._last_X = X.copy()
         self._last = res
         return res
 
-    def report(self, X: np.ndarray, n_min_intervals: int = TRAJ_REPORT_MIN_INTERVALS,
-               n_gauss: int = TRAJ_REPORT_GAUSS_POINTS) -> CostResult:
+    def report(
+        self, X: np.ndarray, n_min_intervals: int = TRAJ_REPORT_MIN_INTERVALS, n_gauss: int = TRAJ_REPORT_GAUSS_POINTS
+    ) -> CostResult:
         """The design at X (springs Y* from the optimisation grid) re-evaluated on a fine report grid.
 
         Each trajectory interval is split evenly so that there are >= n_min_intervals subintervals with
@@ -228,8 +247,20 @@ class TrajectoryCost:
         C11 = 0.5 * float(wts @ np.sum(u * u, axis=1))
         C0 = 0.5 * float(wts @ np.sum(u0 * u0, axis=1))
         return CostResult(
-            C=C11 + (design.C - design.C11), C11=C11, C0=C0, grad=None, Y=design.Y, t=t, weights=wts,
-            q=q, qd=qd, qdd=qdd, u0=u0, w=w, u=u, mean_abs_u=(wts[:, None] * np.abs(u)).sum(axis=0) / wts.sum(),
+            C=C11 + (design.C - design.C11),
+            C11=C11,
+            C0=C0,
+            grad=None,
+            Y=design.Y,
+            t=t,
+            weights=wts,
+            q=q,
+            qd=qd,
+            qdd=qdd,
+            u0=u0,
+            w=w,
+            u=u,
+            mean_abs_u=(wts[:, None] * np.abs(u)).sum(axis=0) / wts.sum(),
         )
 
     def __call__(self, X: np.ndarray) -> float:

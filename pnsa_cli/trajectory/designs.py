@@ -1,4 +1,4 @@
-"""Designs compared in Schmit & Okada 2012, Table 2, plus the λ sweep (Fig. 6) and the stiffness-constrained spring (Fig. 7).
+"""Designs of Schmit & Okada 2012, Table 2, with the λ sweep (Fig. 6) and the stiffness-constrained spring (Fig. 7).
 
 Table 2: no spring (u = u0), optimal linear spring, optimal nonlinear spring; each on the initial
 trajectory (springs optimal for it) and on its own co-optimised trajectory (Section 4.4, SLSQP on
@@ -12,16 +12,23 @@ Fig. 7: spring 1 with stiffness -dw_1/dq_1 >= 0.05 N m/rad at the waypoint angle
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
 from pnsa_cli.robot.model import Robot
 from pnsa_cli.springs import cost as sc
 from pnsa_cli.tolerances import (
-    TRAJ_DEFAULT_NT, TRAJ_DEFAULT_SPRING_N, TRAJ_FIG6_LAMBDAS, TRAJ_FIG7_MIN_STIFFNESS, TRAJ_GAUSS_POINTS,
-    TRAJ_LAMBDA_NONLINEAR, TRAJ_PROFILE_POINTS, TRAJ_SQP_FTOL, TRAJ_SQP_MAXITER,
+    TRAJ_DEFAULT_NT,
+    TRAJ_DEFAULT_SPRING_N,
+    TRAJ_FIG6_LAMBDAS,
+    TRAJ_FIG7_MIN_STIFFNESS,
+    TRAJ_GAUSS_POINTS,
+    TRAJ_LAMBDA_NONLINEAR,
+    TRAJ_PROFILE_POINTS,
+    TRAJ_SQP_FTOL,
+    TRAJ_SQP_MAXITER,
 )
 from pnsa_cli.trajectory.cost import SpringOptions, TrajectoryCost
 from pnsa_cli.trajectory.hermite_traj import StopWindow, parameterize, time_grid
@@ -103,14 +110,18 @@ def spring_options(design: str, q_min, q_max, n_spring: int, lam_nonlinear) -> S
     if design == "linear":
         return SpringOptions(np.asarray(q_min, float), np.asarray(q_max, float), n_spring, kind="linear")
     if design == "nonlinear":
-        return SpringOptions(np.asarray(q_min, float), np.asarray(q_max, float), n_spring, kind="nonlinear",
-                             lam=np.broadcast_to(np.asarray(lam_nonlinear, float), np.shape(q_min)).copy())
+        return SpringOptions(
+            np.asarray(q_min, float),
+            np.asarray(q_max, float),
+            n_spring,
+            kind="nonlinear",
+            lam=np.broadcast_to(np.asarray(lam_nonlinear, float), np.shape(q_min)).copy(),
+        )
     raise ValueError(f"unknown design {design!r}; expected one of {DESIGNS}")
 
 
 def spring_profiles(cost: TrajectoryCost, Y: np.ndarray, n_points: int = TRAJ_PROFILE_POINTS):
     """(q grid (n, P) [rad], w (n, P) [N m], stiffness -dw/dq (n, P) [N m/rad]) of the design's springs."""
-    n = cost.n
     if cost.springs is None:
         lo, hi = cost.robot.q_lower, cost.robot.q_upper
         qg = np.linspace(lo, hi, n_points).T
@@ -122,15 +133,43 @@ def spring_profiles(cost: TrajectoryCost, Y: np.ndarray, n_points: int = TRAJ_PR
     return qg.T, w.T, k.T
 
 
-def _result(cost: TrajectoryCost, X, design, trajectory, converged=True, message="initial trajectory",
-            start_names=(), final_costs=np.zeros(0), spread=0.0) -> DesignResult:
+def _result(
+    cost: TrajectoryCost,
+    X,
+    design,
+    trajectory,
+    converged=True,
+    message="initial trajectory",
+    start_names=(),
+    final_costs=None,
+    spread=0.0,
+) -> DesignResult:
+    final_costs = np.zeros(0) if final_costs is None else final_costs
     rep = cost.report(X)
     qg, wg, kg = spring_profiles(cost, rep.Y)
     return DesignResult(
-        design=design, trajectory=trajectory, X=np.asarray(X, float).copy(), Y=rep.Y, t=rep.t, q=rep.q, qd=rep.qd,
-        qdd=rep.qdd, u0=rep.u0, w=rep.w, u=rep.u, mean_abs_u=rep.mean_abs_u, C11=rep.C11, C=rep.C,
-        q_profile=qg, w_profile=wg, stiffness_profile=kg, converged=bool(converged), message=str(message),
-        start_names=tuple(start_names), final_costs=np.asarray(final_costs, float), spread=float(spread),
+        design=design,
+        trajectory=trajectory,
+        X=np.asarray(X, float).copy(),
+        Y=rep.Y,
+        t=rep.t,
+        q=rep.q,
+        qd=rep.qd,
+        qdd=rep.qdd,
+        u0=rep.u0,
+        w=rep.w,
+        u=rep.u,
+        mean_abs_u=rep.mean_abs_u,
+        C11=rep.C11,
+        C=rep.C,
+        q_profile=qg,
+        w_profile=wg,
+        stiffness_profile=kg,
+        converged=bool(converged),
+        message=str(message),
+        start_names=tuple(start_names),
+        final_costs=np.asarray(final_costs, float),
+        spread=float(spread),
     )
 
 
@@ -167,12 +206,31 @@ def compare_designs(
     for d in DESIGNS:
         m = ms[d]
         rows.append(("optimal", d))
-        results.append(_result(costs[d], m.best.X, d, "optimal", m.best.converged, m.best.message,
-                               m.start_names, m.final_costs, m.spread))
+        results.append(
+            _result(
+                costs[d],
+                m.best.X,
+                d,
+                "optimal",
+                m.best.converged,
+                m.best.message,
+                m.start_names,
+                m.final_costs,
+                m.spread,
+            )
+        )
     return DesignComparison(
-        rows=tuple(rows), results=tuple(results), mean_abs_u=np.array([r.mean_abs_u for r in results]),
-        C11=np.array([r.C11 for r in results]), q_min=q_min, q_max=q_max, n_spring=int(n_spring), lam_nonlinear=lam,
-        n_t=int(n_t), T=float(T), n_gauss=int(n_gauss),
+        rows=tuple(rows),
+        results=tuple(results),
+        mean_abs_u=np.array([r.mean_abs_u for r in results]),
+        C11=np.array([r.C11 for r in results]),
+        q_min=q_min,
+        q_max=q_max,
+        n_spring=int(n_spring),
+        lam_nonlinear=lam,
+        n_t=int(n_t),
+        T=float(T),
+        n_gauss=int(n_gauss),
     )
 
 
@@ -180,8 +238,11 @@ def design_cost(comparison: DesignComparison, robot: Robot, design: str = "nonli
     """The TrajectoryCost a comparison used for ``design`` (same grid, spring ranges, N, λ), e.g. to run
     lambda_sweep / constrained_spring on comparison.get("optimal", "nonlinear").X (Figs. 6, 7)."""
     grid = time_grid(comparison.T, comparison.n_t, comparison.n_gauss)
-    return TrajectoryCost(robot, grid, spring_options(design, comparison.q_min, comparison.q_max,
-                                                      comparison.n_spring, comparison.lam_nonlinear))
+    return TrajectoryCost(
+        robot,
+        grid,
+        spring_options(design, comparison.q_min, comparison.q_max, comparison.n_spring, comparison.lam_nonlinear),
+    )
 
 
 @dataclass(frozen=True)
@@ -199,8 +260,9 @@ class LambdaSweep:
     curvature: np.ndarray
 
 
-def lambda_sweep(cost: TrajectoryCost, X: np.ndarray, lambdas=TRAJ_FIG6_LAMBDAS, joint: int = 0,
-                 n_points: int = TRAJ_PROFILE_POINTS) -> LambdaSweep:
+def lambda_sweep(
+    cost: TrajectoryCost, X: np.ndarray, lambdas=TRAJ_FIG6_LAMBDAS, joint: int = 0, n_points: int = TRAJ_PROFILE_POINTS
+) -> LambdaSweep:
     """Spring ``joint``'s optimal profile on the fixed trajectory X for each λ_joint (Fig. 6).
 
     ``cost`` must be a nonlinear design; its other λ_i are kept.  The trajectory is not re-optimised.
@@ -235,8 +297,15 @@ def lambda_sweep(cost: TrajectoryCost, X: np.ndarray, lambdas=TRAJ_FIG6_LAMBDAS,
         QQ[:, joint] = qq
         d2 = sc.spring_torque(des.Y, QQ, sg, 2)[:, joint]
         curv.append(float(ww @ d2**2) / (sg.n_intervals * sg.dq[joint]))
-    return LambdaSweep(joint=joint, lambdas=np.asarray(lambdas, float), q_profile=qg, w_profile=np.array(W),
-                       stiffness_profile=np.array(Kp), C11=np.array(C11), curvature=np.array(curv))
+    return LambdaSweep(
+        joint=joint,
+        lambdas=np.asarray(lambdas, float),
+        q_profile=qg,
+        w_profile=np.array(W),
+        stiffness_profile=np.array(Kp),
+        C11=np.array(C11),
+        curvature=np.array(curv),
+    )
 
 
 @dataclass(frozen=True)
@@ -263,8 +332,14 @@ class ConstrainedSpring:
     C_unconstrained: float
 
 
-def constrained_spring(cost: TrajectoryCost, X: np.ndarray, points, k_min=TRAJ_FIG7_MIN_STIFFNESS, joint: int = 0,
-                       n_points: int = TRAJ_PROFILE_POINTS) -> ConstrainedSpring:
+def constrained_spring(
+    cost: TrajectoryCost,
+    X: np.ndarray,
+    points,
+    k_min=TRAJ_FIG7_MIN_STIFFNESS,
+    joint: int = 0,
+    n_points: int = TRAJ_PROFILE_POINTS,
+) -> ConstrainedSpring:
     """Re-design spring ``joint`` of a nonlinear design with stiffness lower bounds (63) on the fixed X (Fig. 7)."""
     sp = cost.springs
     if sp is None or sp.kind != "nonlinear":
@@ -286,7 +361,16 @@ def constrained_spring(cost: TrajectoryCost, X: np.ndarray, points, k_min=TRAJ_F
     _, wu, _ = spring_profiles(cost, ru.Y, n_points)
     scale = max(1.0, float(np.max(np.abs(kmin))))
     return ConstrainedSpring(
-        joint=joint, points=pts, k_min=kmin, stiffness_at_points=k_c, unconstrained_stiffness_at_points=k_u,
-        active=np.abs(k_c - kmin) <= 1e-6 * scale, q_profile=qg[joint], w_profile=wg[joint],
-        stiffness_profile=kg[joint], w_unconstrained=wu[joint], C=rc.C, C_unconstrained=ru.C,
+        joint=joint,
+        points=pts,
+        k_min=kmin,
+        stiffness_at_points=k_c,
+        unconstrained_stiffness_at_points=k_u,
+        active=np.abs(k_c - kmin) <= 1e-6 * scale,
+        q_profile=qg[joint],
+        w_profile=wg[joint],
+        stiffness_profile=kg[joint],
+        w_unconstrained=wu[joint],
+        C=rc.C,
+        C_unconstrained=ru.C,
     )

@@ -63,7 +63,12 @@ def time_grid(T: float, n_t: int, n_gauss: int) -> TimeGrid:
     t = (t_nodes[:-1, None] + 0.5 * dt * (xg[None, :] + 1.0)).ravel()
     w = np.tile(0.5 * dt * wg, n_t)
     return TimeGrid(
-        T=float(T), n_t=n_t, dt=dt, t_nodes=t_nodes, t=t, weights=w,
+        T=float(T),
+        n_t=n_t,
+        dt=dt,
+        t_nodes=t_nodes,
+        t=t,
+        weights=w,
         phi=hermite_basis(t, 0.0, T, n_t, 0),
         dphi=hermite_basis(t, 0.0, T, n_t, 1),
         ddphi=hermite_basis(t, 0.0, T, n_t, 2),
@@ -74,11 +79,15 @@ def split_X(X: np.ndarray, n_joints: int, grid: TimeGrid) -> np.ndarray:
     """X (35) as a (n_joints, 2(n_t+1)) array whose row i is x_i (32)."""
     X = np.asarray(X, dtype=float)
     if X.shape != (n_joints * grid.n_node_params,):
-        raise ValueError(f"X must have {n_joints * grid.n_node_params} entries (n = {n_joints}, N_t = {grid.n_t}), got {X.shape}")
+        raise ValueError(
+            f"X must have {n_joints * grid.n_node_params} entries (n = {n_joints}, N_t = {grid.n_t}), got {X.shape}"
+        )
     return X.reshape(n_joints, grid.n_node_params)
 
 
-def evaluate(X: np.ndarray, n_joints: int, grid: TimeGrid, t: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def evaluate(
+    X: np.ndarray, n_joints: int, grid: TimeGrid, t: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """q, qd, qdd, each (S, n) [rad, rad/s, rad/s²], at the grid samples (or at times t [s]) by (34)."""
     x = split_X(X, n_joints, grid)
     if t is None:
@@ -178,7 +187,10 @@ def parameterize(n_joints: int, grid: TimeGrid, windows: list[StopWindow], perio
                 for d, val in ((0, q_bar[i]), (1, 0.0)):  # (7)-(8) position, (9)-(10) rest
                     s = slot(i, k, d)
                     if not np.isnan(fixed[s]) and abs(fixed[s] - val) > 1e-12:
-                        raise ValueError(f"{w.name}: node t = {grid.t_nodes[k]} s is already fixed to another value by a different window")
+                        raise ValueError(
+                            f"{w.name}: node t = {grid.t_nodes[k]} s is already fixed to another value "
+                            "by a second window"
+                        )
                     fixed[s] = val
     if periodic:
         for i in range(n_joints):
@@ -245,5 +257,5 @@ def range_constraint_matrix(n_joints: int, grid: TimeGrid) -> np.ndarray:
     R = B.shape[0]
     L = np.zeros((n_joints * R, n_joints * 2 * nn))
     for i in range(n_joints):
-        L[i * R:(i + 1) * R, i * 2 * nn:(i + 1) * 2 * nn] = B
+        L[i * R : (i + 1) * R, i * 2 * nn : (i + 1) * 2 * nn] = B
     return L

@@ -51,13 +51,17 @@ def initial_trajectory(windows: list[StopWindow], grid: TimeGrid) -> np.ndarray:
     for w in windows:
         window_node_indices(w, grid)
     ws = sorted(windows, key=lambda w: w.t1)
-    for a, b in zip(ws[:-1], ws[1:]):
+    for a, b in zip(ws[:-1], ws[1:], strict=False):
         if b.t1 <= a.t2:
-            raise ValueError(f"windows {a.name} and {b.name} overlap or touch; the initial trajectory needs a gap to move")
-    q_nodes, qd_nodes = zip(*(_state(float(t), ws, grid.T) for t in grid.t_nodes))
+            raise ValueError(
+                f"windows {a.name} and {b.name} overlap or touch; the initial trajectory needs a gap to move"
+            )
+    q_nodes, qd_nodes = zip(*(_state(float(t), ws, grid.T) for t in grid.t_nodes), strict=False)
     q_nodes, qd_nodes = np.array(q_nodes), np.array(qd_nodes)
     if ws[0].t1 <= 0.0 and ws[-1].t2 >= grid.T and not np.allclose(ws[0].q_bar, ws[-1].q_bar, atol=1e-12):
-        raise ValueError(f"{ws[0].name} at t = 0 and {ws[-1].name} at t = T have different joint angles; the motion is not periodic")
+        raise ValueError(
+            f"{ws[0].name} at t = 0 and {ws[-1].name} at t = T have different joint angles; the motion is not periodic"
+        )
     # periodic: the node at T equals the node at 0
     q_nodes[-1], qd_nodes[-1] = q_nodes[0], qd_nodes[0]
     return node_vector(q_nodes, qd_nodes, grid.dt)

@@ -11,8 +11,8 @@ other designs' optima and keeps the best, reporting the spread of the final cost
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from scipy.optimize import minimize
@@ -101,7 +101,12 @@ def optimize_trajectory(
     C_start = f(z0)
     cons = [{"type": "ineq", "fun": lambda z: A @ z + b, "jac": lambda z: A}] if A.size else []
     res = minimize(
-        f, z0, jac=jac if gradient == "exact" else None, method="SLSQP", constraints=cons, callback=cb,
+        f,
+        z0,
+        jac=jac if gradient == "exact" else None,
+        method="SLSQP",
+        constraints=cons,
+        callback=cb,
         options={"maxiter": int(maxiter), "ftol": float(ftol)},
     )
     X = par.X_of(res.x)
@@ -110,8 +115,15 @@ def optimize_trajectory(
     converged = bool(res.success) and viol <= 1e-8
     msg = str(res.message) + ("" if viol <= 1e-8 else f"; range constraints violated by {viol:.3g} rad")
     return OptimizationResult(
-        X=X, result=final, converged=converged, message=msg, n_iter=int(res.nit), n_fev=int(res.nfev),
-        n_jev=int(getattr(res, "njev", 0) or 0), history=np.array(history), C_start=float(C_start),
+        X=X,
+        result=final,
+        converged=converged,
+        message=msg,
+        n_iter=int(res.nit),
+        n_fev=int(res.nfev),
+        n_jev=int(getattr(res, "njev", 0) or 0),
+        history=np.array(history),
+        C_start=float(C_start),
     )
 
 
@@ -153,7 +165,9 @@ def multistart(
 
     first = {}
     for nm in names:
-        first[nm] = optimize_trajectory(costs[nm], par, X_init, *ranges[nm], gradient=gradient, maxiter=maxiter, ftol=ftol)
+        first[nm] = optimize_trajectory(
+            costs[nm], par, X_init, *ranges[nm], gradient=gradient, maxiter=maxiter, ftol=ftol
+        )
         tick()
     out = {}
     for nm in names:
@@ -173,6 +187,7 @@ def multistart(
             tick()
         fc = np.array([r.result.C for r in runs])
         k = int(np.argmin(fc))
-        out[nm] = MultiStartResult(best=runs[k], start_names=tuple(labels), final_costs=fc,
-                                   spread=float(fc.max() - fc.min()), runs=tuple(runs))
+        out[nm] = MultiStartResult(
+            best=runs[k], start_names=tuple(labels), final_costs=fc, spread=float(fc.max() - fc.min()), runs=tuple(runs)
+        )
     return out

@@ -26,7 +26,7 @@ from pnsa_cli.robot.arm_urdf import ArmParameters, cylinder_inertia_about_com, s
 from pnsa_cli.robot.ik import inverse_kinematics
 from pnsa_cli.robot.model import Robot
 from pnsa_cli.tolerances import TRAJ_REPORT_GAUSS_POINTS, TRAJ_REPORT_MIN_INTERVALS
-from pnsa_cli.trajectory.hermite_traj import StopWindow, TimeGrid, evaluate, time_grid
+from pnsa_cli.trajectory.hermite_traj import StopWindow, evaluate, time_grid
 from pnsa_cli.trajectory.initial import initial_trajectory
 
 #: Table 1: (name, t1 [s], t2 [s], (x, y, z) [m])
@@ -42,10 +42,18 @@ TABLE1_T = 20.0
 TABLE2_NO_SPRING_INITIAL = (0.139, 5.16, 1.58)
 
 DEFAULT_ARM = ArmParameters(
-    l1=0.5, l2=0.8, l3=0.8,
-    h1=0.25, h2=0.4, h3=0.4,
-    m1=1.0, m2=1.0, m3=1.0,  # placeholders, replaced by fit_schmit_arm
-    r1=0.08, r2=0.03, r3=0.03,
+    l1=0.5,
+    l2=0.8,
+    l3=0.8,
+    h1=0.25,
+    h2=0.4,
+    h3=0.4,
+    m1=1.0,
+    m2=1.0,
+    m3=1.0,  # placeholders, replaced by fit_schmit_arm
+    r1=0.08,
+    r2=0.03,
+    r3=0.03,
     q_lower=(-np.pi, -np.pi / 2, -np.pi),
     q_upper=(np.pi, np.pi / 2, 0.0),
 )
@@ -86,7 +94,9 @@ def _unit_link_parameters(p: ArmParameters, link: int) -> np.ndarray:
     return np.array([1.0, *c, I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]])
 
 
-def initial_samples(robot: Robot, n_t: int = TRAJ_REPORT_MIN_INTERVALS, n_gauss: int = TRAJ_REPORT_GAUSS_POINTS, elbow: str = "up"):
+def initial_samples(
+    robot: Robot, n_t: int = TRAJ_REPORT_MIN_INTERVALS, n_gauss: int = TRAJ_REPORT_GAUSS_POINTS, elbow: str = "up"
+):
     """(grid, X, q, qd, qdd) of the initial trajectory of Table 1 on a fine quadrature grid."""
     grid = time_grid(TABLE1_T, n_t, n_gauss)
     X = initial_trajectory(table1_windows(robot, elbow), grid)
@@ -109,7 +119,7 @@ def fit_schmit_arm(
     robot = Robot.from_urdf_string(schmit_arm_urdf(base))
     grid, _, q, qd, qdd = initial_samples(robot, n_t, n_gauss)
     Yreg = robot.torque_regressor(q, qd, qdd)  # u0 = Y pi, linear in the dynamic parameters
-    U = [Yreg[:, :, 10 * k:10 * k + 10] @ _unit_link_parameters(base, k) for k in range(3)]  # (S, 3) per unit mass
+    U = [Yreg[:, :, 10 * k : 10 * k + 10] @ _unit_link_parameters(base, k) for k in range(3)]  # (S, 3) per unit mass
     w = grid.weights
     tg = np.asarray(targets, float)
 
@@ -117,7 +127,8 @@ def fit_schmit_arm(
         f = lambda m: mean_abs((fixed + m * unit)[:, None], w)[0] - target  # noqa: E731
         if f(0.0) >= 0.0:
             raise NumericsError(
-                f"joint {joint}: the outer links alone give mean |u| = {f(0.0) + target:.4g} N m >= target {target:.4g} N m; "
+                f"joint {joint}: the outer links alone give mean |u| = {f(0.0) + target:.4g} N m "
+                f">= target {target:.4g} N m; "
                 "no positive mass of this link reproduces Table 2"
             )
         hi = 1.0
@@ -142,8 +153,13 @@ def schmit_robot(params: ArmParameters | None = None) -> Robot:
     return Robot.from_urdf_string(schmit_arm_urdf(params if params is not None else fit_schmit_arm().params))
 
 
-def paper_design_comparison(n_t: int | None = None, n_spring: int | None = None, lam_nonlinear: float | None = None,
-                            maxiter: int | None = None, progress=None):
+def paper_design_comparison(
+    n_t: int | None = None,
+    n_spring: int | None = None,
+    lam_nonlinear: float | None = None,
+    maxiter: int | None = None,
+    progress=None,
+):
     """Table 2 for the paper example: fitted arm, Table 1 windows, spring ranges = URDF joint limits.
 
     Defaults come from pnsa_cli.tolerances (N_t, N, λ, SQP cap).  Returns designs.DesignComparison.
@@ -153,9 +169,14 @@ def paper_design_comparison(n_t: int | None = None, n_spring: int | None = None,
 
     robot = schmit_robot()
     return compare_designs(
-        robot, table1_windows(robot), TABLE1_T, robot.q_lower, robot.q_upper,
+        robot,
+        table1_windows(robot),
+        TABLE1_T,
+        robot.q_lower,
+        robot.q_upper,
         n_t=TRAJ_DEFAULT_NT if n_t is None else n_t,
         n_spring=TRAJ_DEFAULT_SPRING_N if n_spring is None else n_spring,
         lam_nonlinear=TRAJ_LAMBDA_NONLINEAR if lam_nonlinear is None else lam_nonlinear,
-        maxiter=TRAJ_SQP_MAXITER if maxiter is None else maxiter, progress=progress,
+        maxiter=TRAJ_SQP_MAXITER if maxiter is None else maxiter,
+        progress=progress,
     )

@@ -11,8 +11,20 @@ from pnsa_cli.robot.ik import arm_geometry, ik_yaw_pitch_pitch, inverse_kinemati
 from pnsa_cli.robot.model import Robot
 
 P = ArmParameters(
-    l1=0.5, l2=0.8, l3=0.7, h1=0.2, h2=0.35, h3=0.3, m1=2.0, m2=1.3, m3=0.7,
-    r1=0.05, r2=0.03, r3=0.025, q_lower=(-np.pi, -np.pi, -np.pi), q_upper=(np.pi, np.pi, np.pi),
+    l1=0.5,
+    l2=0.8,
+    l3=0.7,
+    h1=0.2,
+    h2=0.35,
+    h3=0.3,
+    m1=2.0,
+    m2=1.3,
+    m3=0.7,
+    r1=0.05,
+    r2=0.03,
+    r3=0.025,
+    q_lower=(-np.pi, -np.pi, -np.pi),
+    q_upper=(np.pi, np.pi, np.pi),
 )
 ROBOT = Robot.from_urdf_string(schmit_arm_urdf(P))
 GEOM = arm_geometry(ROBOT)
@@ -50,7 +62,11 @@ def test_unreachable_waypoint_names_point_and_distance():
 
 
 def test_joint_limits_are_enforced():
-    tight = Robot.from_urdf_string(schmit_arm_urdf(ArmParameters(**{**P.__dict__, "q_lower": (-0.1, -np.pi, -np.pi), "q_upper": (0.1, np.pi, np.pi)})))
+    tight = Robot.from_urdf_string(
+        schmit_arm_urdf(
+            ArmParameters(**{**P.__dict__, "q_lower": (-0.1, -np.pi, -np.pi), "q_upper": (0.1, np.pi, np.pi)})
+        )
+    )
     with pytest.raises(NumericsError, match="outside its limits"):
         inverse_kinematics(tight, np.array([[0.0, 1.0, 0.8]]))
 
@@ -59,13 +75,18 @@ def test_yaw_unwrapping_picks_nearest_turn():
     pts = np.array([[-0.5, 0.1, 0.6], [-0.5, -0.1, 0.6]])
     principal = inverse_kinematics(ROBOT, pts)
     assert principal[1, 0] - principal[0, 0] == pytest.approx(-2 * np.pi + 2 * np.arctan2(0.1, 0.5), abs=1e-12)
-    wide = Robot.from_urdf_string(schmit_arm_urdf(ArmParameters(**{**P.__dict__, "q_lower": (-2 * np.pi, -np.pi, -np.pi), "q_upper": (2 * np.pi, np.pi, np.pi)})))
+    wide = Robot.from_urdf_string(
+        schmit_arm_urdf(
+            ArmParameters(
+                **{**P.__dict__, "q_lower": (-2 * np.pi, -np.pi, -np.pi), "q_upper": (2 * np.pi, np.pi, np.pi)}
+            )
+        )
+    )
     unwrapped = inverse_kinematics(wide, pts, unwrap_yaw=True)
     assert unwrapped[1, 0] - unwrapped[0, 0] == pytest.approx(2 * np.arctan2(0.1, 0.5), abs=1e-12)
 
 
 def test_wrong_structure_rejected():
-    from pnsa_cli.robot.arm_urdf import ArmParameters as AP
     xml = schmit_arm_urdf(P).replace('<axis xyz="0 0 1"/>', '<axis xyz="1 0 0"/>')
     with pytest.raises(ValueError, match="yaw"):
         arm_geometry(Robot.from_urdf_string(xml))

@@ -16,8 +16,20 @@ from pnsa_cli.robot.model import Robot
 
 G = 9.81
 P = ArmParameters(
-    l1=0.5, l2=0.8, l3=0.7, h1=0.2, h2=0.35, h3=0.3, m1=2.0, m2=1.3, m3=0.7,
-    r1=0.05, r2=0.03, r3=0.025, q_lower=(-np.pi, -np.pi / 2, -np.pi), q_upper=(np.pi, np.pi / 2, 0.2),
+    l1=0.5,
+    l2=0.8,
+    l3=0.7,
+    h1=0.2,
+    h2=0.35,
+    h3=0.3,
+    m1=2.0,
+    m2=1.3,
+    m3=0.7,
+    r1=0.05,
+    r2=0.03,
+    r3=0.025,
+    q_lower=(-np.pi, -np.pi / 2, -np.pi),
+    q_upper=(np.pi, np.pi / 2, 0.2),
 )
 
 
@@ -74,8 +86,12 @@ def test_rnea_matches_euler_lagrange_from_energies(robot):
 
         M = mass(q)
         dMdt = sum((mass(q + h * e) - mass(q - h * e)) / (2 * h) * v[k] for k, e in enumerate(np.eye(n)))
-        dT = np.array([(_energies(robot, q + h * e, v)[0] - _energies(robot, q - h * e, v)[0]) / (2 * h) for e in np.eye(n)])
-        dV = np.array([(_energies(robot, q + h * e, v)[1] - _energies(robot, q - h * e, v)[1]) / (2 * h) for e in np.eye(n)])
+        dT = np.array(
+            [(_energies(robot, q + h * e, v)[0] - _energies(robot, q - h * e, v)[0]) / (2 * h) for e in np.eye(n)]
+        )
+        dV = np.array(
+            [(_energies(robot, q + h * e, v)[1] - _energies(robot, q - h * e, v)[1]) / (2 * h) for e in np.eye(n)]
+        )
         u_el = M @ a + dMdt @ v - dT + dV
         u = robot.inverse_dynamics(q, v, a)[0]
         assert u == pytest.approx(u_el, rel=1e-6, abs=1e-7)
@@ -118,8 +134,14 @@ def test_forward_kinematics_closed_form(robot):
     rng = np.random.default_rng(3)
     q = rng.uniform(-3, 3, (10, 3))
     rho = P.l2 * np.cos(q[:, 1]) + P.l3 * np.cos(q[:, 1] + q[:, 2])
-    expect = np.stack([np.cos(q[:, 0]) * rho, np.sin(q[:, 0]) * rho,
-                       P.l1 + P.l2 * np.sin(q[:, 1]) + P.l3 * np.sin(q[:, 1] + q[:, 2])], axis=1)
+    expect = np.stack(
+        [
+            np.cos(q[:, 0]) * rho,
+            np.sin(q[:, 0]) * rho,
+            P.l1 + P.l2 * np.sin(q[:, 1]) + P.l3 * np.sin(q[:, 1] + q[:, 2]),
+        ],
+        axis=1,
+    )
     assert robot.forward_kinematics(q) == pytest.approx(expect, abs=1e-12)
 
 
@@ -127,7 +149,13 @@ def test_position_jacobian_matches_fd(robot):
     q = np.array([0.3, 0.4, -1.1])
     J = robot.position_jacobian(q)
     h = 1e-6
-    fd = np.stack([(robot.forward_kinematics(q + h * e)[0] - robot.forward_kinematics(q - h * e)[0]) / (2 * h) for e in np.eye(3)], axis=1)
+    fd = np.stack(
+        [
+            (robot.forward_kinematics(q + h * e)[0] - robot.forward_kinematics(q - h * e)[0]) / (2 * h)
+            for e in np.eye(3)
+        ],
+        axis=1,
+    )
     assert J == pytest.approx(fd, abs=1e-8)
 
 
@@ -159,6 +187,7 @@ def test_bad_grid_shapes_raise(robot):
 
 def test_arm_parameters_checked():
     from dataclasses import replace
+
     with pytest.raises(ValueError, match="outside its link"):
         schmit_arm_urdf(replace(P, h2=0.9))
     with pytest.raises(ValueError, match="positive"):

@@ -24,11 +24,15 @@ def setup():
 
 
 def _options(robot, kind, lam=0.2):
-    return SpringOptions(robot.q_lower, robot.q_upper, 6, kind=kind, lam=np.full(3, lam) if kind == "nonlinear" else None)
+    return SpringOptions(
+        robot.q_lower, robot.q_upper, 6, kind=kind, lam=np.full(3, lam) if kind == "nonlinear" else None
+    )
 
 
 def _central_fd(cost, X, h=1e-6):
-    return np.array([(cost.evaluate(X + h * e, False).C - cost.evaluate(X - h * e, False).C) / (2 * h) for e in np.eye(X.size)])
+    return np.array(
+        [(cost.evaluate(X + h * e, False).C - cost.evaluate(X - h * e, False).C) / (2 * h) for e in np.eye(X.size)]
+    )
 
 
 @pytest.mark.parametrize("kind", ["none", "nonlinear", "linear"])
@@ -44,8 +48,11 @@ def test_exact_gradient_matches_central_differences(setup, kind):
 def test_gradient_with_zero_curvature_weight(setup):
     robot, g, _, _, X = setup
     # lambda = 0 needs samples in every spring interval: ranges just around the trajectory
-    cost = TrajectoryCost(robot, g, SpringOptions(
-        np.array([-3.2, 0.3, -2.8]), np.array([2.6, 1.6, -1.0]), 4, "nonlinear", lam=np.zeros(3)))
+    cost = TrajectoryCost(
+        robot,
+        g,
+        SpringOptions(np.array([-3.2, 0.3, -2.8]), np.array([2.6, 1.6, -1.0]), 4, "nonlinear", lam=np.zeros(3)),
+    )
     grad = cost.evaluate(X).grad
     fd = _central_fd(cost, X)
     assert np.abs(grad - fd).max() / np.abs(fd).max() < 1e-5

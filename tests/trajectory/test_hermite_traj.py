@@ -6,7 +6,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pnsa_cli.trajectory.hermite_traj import (
-    StopWindow, evaluate, node_vector, parameterize, range_constraint_matrix, time_grid, window_node_indices,
+    StopWindow,
+    evaluate,
+    node_vector,
+    parameterize,
+    range_constraint_matrix,
+    time_grid,
+    window_node_indices,
 )
 
 WINDOWS = [

@@ -31,7 +31,7 @@ def test_initial_trajectory_puts_end_effector_on_table1_waypoints(robot):
     W = table1_windows(robot)
     g = time_grid(20.0, 20, 3)
     X = initial_trajectory(W, g)
-    for (name, t1, t2, p), w in zip(TABLE1, W):
+    for (name, t1, t2, p), _w in zip(TABLE1, W, strict=False):
         q, _, _ = evaluate(X, 3, g, np.array([t1, 0.5 * (t1 + t2), t2]))
         assert robot.forward_kinematics(q) == pytest.approx(np.tile(p, (3, 1)), abs=1e-12), name
 
@@ -39,6 +39,7 @@ def test_initial_trajectory_puts_end_effector_on_table1_waypoints(robot):
 def test_overlapping_windows_rejected(robot):
     W = table1_windows(robot)
     from dataclasses import replace
+
     bad = [W[0], replace(W[1], t1=1.0)]
     with pytest.raises(ValueError, match="overlap"):
         initial_trajectory(bad, time_grid(20.0, 20, 2))

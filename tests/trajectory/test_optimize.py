@@ -66,7 +66,7 @@ def test_multistart_keeps_the_best_and_reports_spread(setup):
     rng = (robot.q_lower, robot.q_upper)
     costs = {d: TrajectoryCost(robot, g, spring_options(d, *rng, 4, 0.2)) for d in ("none", "linear")}
     ms = multistart(costs, par, X0, {d: rng for d in costs}, maxiter=15)
-    for d, m in ms.items():
+    for _d, m in ms.items():
         assert m.best.result.C == pytest.approx(m.final_costs.min())
         assert m.spread == pytest.approx(m.final_costs.max() - m.final_costs.min())
         assert m.start_names[0] == "initial" and len(m.final_costs) == 2
@@ -77,9 +77,18 @@ def test_compare_designs_orders_as_table2(setup, record_property):
     # Table 2's qualitative content: springs help, nonlinear beats linear, co-optimising helps each design
     robot, W, *_ = setup
     calls = []
-    res = compare_designs(robot, W, 20.0, robot.q_lower, robot.q_upper, n_t=20, n_spring=4, maxiter=25,
-                          progress=lambda a, b: calls.append((a, b)))
-    C = {row: c for row, c in zip(res.rows, res.C11)}
+    res = compare_designs(
+        robot,
+        W,
+        20.0,
+        robot.q_lower,
+        robot.q_upper,
+        n_t=20,
+        n_spring=4,
+        maxiter=25,
+        progress=lambda a, b: calls.append((a, b)),
+    )
+    C = {row: c for row, c in zip(res.rows, res.C11, strict=False)}
     for traj in ("initial", "optimal"):
         assert C[traj, "nonlinear"] < C[traj, "linear"] < C[traj, "none"]
     for d in ("none", "linear", "nonlinear"):
@@ -88,15 +97,25 @@ def test_compare_designs_orders_as_table2(setup, record_property):
     # the other five rows differ from the paper (unknown arm, reduced N_t here): report, not assert
     import csv
     from pathlib import Path
+
     with open(Path(__file__).resolve().parents[1] / "reference" / "schmit2012_table2.csv") as fh:
         fh.readline()
-        paper = {(r["trajectory"], r["design"]): [float(r[k]) for k in ("u1_Nm", "u2_Nm", "u3_Nm")] for r in csv.DictReader(fh)}
-    record_property("table2_ours_vs_paper", {f"{t}/{d}": (np.round(m, 4).tolist(), paper[t, d])
-                                             for (t, d), m in zip(res.rows, res.mean_abs_u)})
+        paper = {
+            (r["trajectory"], r["design"]): [float(r[k]) for k in ("u1_Nm", "u2_Nm", "u3_Nm")]
+            for r in csv.DictReader(fh)
+        }
+    record_property(
+        "table2_ours_vs_paper",
+        {
+            f"{t}/{d}": (np.round(m, 4).tolist(), paper[t, d])
+            for (t, d), m in zip(res.rows, res.mean_abs_u, strict=False)
+        },
+    )
     assert calls[-1] == (9, 9)
     r = res.get("optimal", "nonlinear")
     # the comparison's own cost object reproduces the reported objective at the optimum
     from pnsa_cli.trajectory.designs import design_cost
+
     assert design_cost(res, robot, "nonlinear").evaluate(r.X, False).C == pytest.approx(r.final_costs.min(), rel=1e-12)
     assert r.q_profile.shape == r.w_profile.shape == r.stiffness_profile.shape
     assert r.u == pytest.approx(r.u0 - r.w)
@@ -112,6 +131,7 @@ def test_lambda_sweep_makes_spring_more_linear(setup):
     # λ = 0.2 entry equals the design's own spring 1
     base = cost.evaluate(X0, False)
     from pnsa_cli.springs import cost as sc
+
     Q = np.tile(cost.spring_grid.q_min, (sw.q_profile.size, 1))
     Q[:, 0] = sw.q_profile
     assert sw.w_profile[1] == pytest.approx(sc.spring_torque(base.Y.ravel(), Q, cost.spring_grid)[:, 0], abs=1e-10)

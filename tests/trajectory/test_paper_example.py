@@ -12,7 +12,11 @@ from pnsa_cli.trajectory.cost import TrajectoryCost
 from pnsa_cli.trajectory.hermite_traj import time_grid
 from pnsa_cli.trajectory.initial import initial_trajectory
 from pnsa_cli.trajectory.paper_example import (
-    TABLE1, TABLE2_NO_SPRING_INITIAL, fit_schmit_arm, mean_abs, table1_windows,
+    TABLE1,
+    TABLE2_NO_SPRING_INITIAL,
+    fit_schmit_arm,
+    mean_abs,
+    table1_windows,
 )
 
 REF = Path(__file__).resolve().parents[1] / "reference"
@@ -29,7 +33,7 @@ def _rows(name):
 def test_table1_constants_match_reference_csv():
     rows = _rows("schmit2012_table1.csv")
     assert [r["name"] for r in rows] == [n for n, *_ in TABLE1]
-    for r, (_, t1, t2, p) in zip(rows, TABLE1):
+    for r, (_, t1, t2, p) in zip(rows, TABLE1, strict=False):
         assert (float(r["t1_s"]), float(r["t2_s"])) == (t1, t2)
         assert np.array([float(r[k]) for k in ("x_cm", "y_cm", "z_cm")]) / 100 == pytest.approx(p, abs=1e-15)
 
