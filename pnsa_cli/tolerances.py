@@ -41,8 +41,8 @@ ROBOT_GEOMETRY_TOL = 1e-9
 # FK(IK(p)) must return p to this distance [m]; the closed form is exact to ~1e-15 m.
 ROBOT_IK_FK_TOL = 1e-9
 # Gauss-Legendre points per trajectory time interval for the integrals (11), (39)-(41): u0 is smooth
-# inside an interval (q is a cubic), 4 points integrate degree-7 polynomials exactly; C changes by
-# < 1e-6 relative between 4 and 8 points on the paper example (tests/trajectory).
+# inside an interval (q is a cubic), 4 points integrate degree-7 polynomials exactly; C* changes by
+# 2.7e-6 relative from 4 to 16 points on the paper example at N_t = 20 (w'' jumps at spring nodes).
 TRAJ_GAUSS_POINTS = 4
 # Mean |u| (Table 2) has kinks where u changes sign, so Gauss quadrature converges only as h^2: it is
 # evaluated on a report grid of at least TRAJ_REPORT_MIN_INTERVALS subintervals (each trajectory

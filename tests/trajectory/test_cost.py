@@ -87,7 +87,7 @@ def test_optimal_spring_beats_perturbed_springs(setup):
 
 
 def test_quadrature_resolution_changes_cost_little(setup):
-    # TRAJ_GAUSS_POINTS = 4 is enough: 4 vs 8 Gauss points per interval agree to < 1e-4 relative
+    # TRAJ_GAUSS_POINTS = 4 is enough: 4 vs 8 Gauss points per interval agree to < 1e-4 relative (measured 2e-6)
     robot, _, _, _, _ = setup
     W = table1_windows(robot)
     Cs = []
