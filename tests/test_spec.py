@@ -12,11 +12,13 @@ import re
 
 import pytest
 import yaml
-from tests.conftest import REPO, SMALL_SPEC, SPECS
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from pnsa_cli import spec as spec_mod
 from pnsa_cli.errors import SpecError
 from pnsa_cli.tracking import store
+from tests.conftest import REPO, SMALL_SPEC, SPECS
 
 BASE = yaml.safe_load(SMALL_SPEC.read_text())
 
@@ -91,7 +93,10 @@ def test_bound_error_line_is_exactly_the_documented_one(tmp_path, cli):
         ),
         (lambda d: d["actuator"]["leaf"].pop("E"), "actuator.leaf.E: required field is missing"),
         (lambda d: d.pop("name"), "name: required field is missing"),
-        (lambda d: d["actuator"]["leaf"].__setitem__("L0", float("inf")), "actuator.leaf.L0: must be a finite number (got inf)"),
+        (
+            lambda d: d["actuator"]["leaf"].__setitem__("L0", float("inf")),
+            "actuator.leaf.L0: must be a finite number (got inf)",
+        ),
         (lambda d: d["actuator"]["cam"].__setitem__("R", "big"), "actuator.cam.R: must be a number m (got 'big')"),
         (lambda d: d["analytic"].__setitem__("q_points", 2.5), "analytic.q_points: must be an integer (got 2.5)"),
         (lambda d: d["analytic"].__setitem__("q_points", 2), "analytic.q_points: must be >= 3 (got 2)"),
@@ -199,7 +204,10 @@ def test_paper_spec_is_valid(cli):
 
 @pytest.mark.parametrize(
     ("text", "key", "where"),
-    [("name: a\ndescription: x\nname: b\n", "name", "line 3, column 1"), ("name: a\nactuator:\n  cam:\n    R: 1\n    R: 2\n", "R", "line 5, column 5")],
+    [
+        ("name: a\ndescription: x\nname: b\n", "name", "line 3, column 1"),
+        ("name: a\nactuator:\n  cam:\n    R: 1\n    R: 2\n", "R", "line 5, column 5"),
+    ],
     ids=["top-level", "nested"],
 )
 def test_duplicate_keys_rejected_with_line(tmp_path, cli, text, key, where):
@@ -285,7 +293,9 @@ def test_alias_bomb_in_a_field_fails_fast_with_exit_2(tmp_path, cli_subprocess):
 
 
 def test_set_override_is_used(tmp_path):
-    data = spec_mod.apply_overrides(BASE, ["actuator.cam.k_c=25000", "analytic.q_m_curves=[0.1, 0.3]", "description=x y"])
+    data = spec_mod.apply_overrides(
+        BASE, ["actuator.cam.k_c=25000", "analytic.q_m_curves=[0.1, 0.3]", "description=x y"]
+    )
     parsed = spec_mod.parse(data)
     assert parsed.actuator.cam.k_c == 25000.0
     assert parsed.analytic.q_m_curves == [0.1, 0.3]
@@ -372,7 +382,14 @@ _NO_UNIT: set[str] = set()  # (was q_m_points, q_points: integer counts without 
 def test_schema_walk_finds_the_numeric_fields():
     names = {n for n, _ in _NUMERIC}
     # every field declared with quantity() in spec.py, plus the two integer grid sizes and the float list
-    assert {"Cam.k_c", "LeafSpring.I", "ExtensionSpring.F_e0", "Actuator.a", "MinimalModel.k_3", "Analytic.q_max"} <= names
+    assert {
+        "Cam.k_c",
+        "LeafSpring.I",
+        "ExtensionSpring.F_e0",
+        "Actuator.a",
+        "MinimalModel.k_3",
+        "Analytic.q_max",
+    } <= names
     assert {"Analytic.q_m_points", "Analytic.q_points", "Analytic.q_m_curves"} <= names
 
 
@@ -382,7 +399,8 @@ def test_schema_walk_finds_the_numeric_fields():
         pytest.param(
             n,
             marks=pytest.mark.xfail(
-                strict=True, reason=f"spec.py Analytic.{n.split('.')[1]}: integer count with no [unit] in its description"
+                strict=True,
+                reason=f"spec.py Analytic.{n.split('.')[1]}: integer count with no [unit] in its description",
             ),
         )
         if n in _NO_UNIT
@@ -396,3 +414,40 @@ def test_every_numeric_field_has_a_unit_in_its_description(field):
     assert m, f"{field}: description {prop.get('description')!r} does not end with a [unit]"
     if "unit" in prop:
         assert m.group(1) == prop["unit"]
+
+
+_LEAVES = [
+    ("actuator", "leaf", "L0"),
+    ("actuator", "leaf", "E"),
+    ("actuator", "leaf", "I"),
+    ("actuator", "extension_spring", "k_e"),
+    ("actuator", "extension_spring", "F_e0"),
+    ("actuator", "cam", "R"),
+    ("actuator", "cam", "r"),
+    ("actuator", "cam", "k_c"),
+    ("actuator", "a"),
+    ("actuator", "e"),
+    ("analytic", "q_m_points"),
+    ("analytic", "q_points"),
+    ("analytic", "q_m_max"),
+    ("analytic", "q_max"),
+]
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    leaf=st.sampled_from(_LEAVES),
+    bad=st.sampled_from(["abc", float("nan"), float("inf"), -1e30, 1e30, [1.0], {"x": 1}, None, True]),
+)
+def test_one_bad_value_gives_exactly_one_line_at_its_path(leaf, bad):
+    data = yaml.safe_load(SMALL_SPEC.read_text())
+    node = data
+    for part in leaf[:-1]:
+        node = node[part]
+    node[leaf[-1]] = bad
+    with pytest.raises(SpecError) as info:
+        spec_mod.parse(data)
+    lines = info.value.lines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith(".".join(leaf) + ": "), lines
+    assert len(lines[0]) < 200  # one readable line, whatever the input

@@ -7,8 +7,8 @@ reruns only the stages that read it and those downstream").
 from __future__ import annotations
 
 import copy
-import inspect
 import dataclasses
+import inspect
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -70,9 +70,7 @@ def test_registry_is_in_dependency_order_and_consistent_with_the_spec():
 
 
 def _fake(name, needs=(), section="x"):
-    return graph.Stage(
-        name=name, run=None, figures=None, section=section, reads=(), needs=needs, tables=(), code=()
-    )
+    return graph.Stage(name=name, run=None, figures=None, section=section, reads=(), needs=needs, tables=(), code=())
 
 
 @pytest.fixture
@@ -183,8 +181,12 @@ def _code_hash_in(package_root) -> str:
 
     code = "from pnsa_cli.pipeline.graph import code_hash; print(code_hash('analytic'))"
     proc = subprocess.run(
-        [sys.executable, "-c", code], env={"PYTHONPATH": str(package_root), "PATH": "/usr/bin:/bin"},
-        capture_output=True, text=True, timeout=120, check=True,
+        [sys.executable, "-c", code],
+        env={"PYTHONPATH": str(package_root), "PATH": "/usr/bin:/bin"},
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
     )
     return proc.stdout.strip()
 
@@ -192,7 +194,8 @@ def _code_hash_in(package_root) -> str:
 @pytest.mark.xfail(
     strict=True,
     reason="graph.py code_hash hashes only inspect.getsource(stage.run) and (stage.figures), not the helpers they "
-    "call (stages._analytic_metrics/_analytic_tables/..., figures._figure): editing a helper reuses stale cache entries",
+    "call (stages._analytic_metrics/_analytic_tables/..., figures._figure): editing a helper reuses stale "
+    "cache entries",
 )
 def test_code_hash_covers_the_helpers_a_stage_calls(tmp_path):
     """Copy the package, change one metric's description in stages._analytic_metrics (which changes the
@@ -210,5 +213,7 @@ def test_code_hash_covers_the_helpers_a_stage_calls(tmp_path):
     text = target.read_text()
     helper = inspect.getsource(stages._analytic_metrics)
     assert helper in text and '"cam stiffness at the origin (27)"' in helper
-    target.write_text(text.replace(helper, helper.replace('"cam stiffness at the origin (27)"', '"cam stiffness (27), edited"')))
+    target.write_text(
+        text.replace(helper, helper.replace('"cam stiffness at the origin (27)"', '"cam stiffness (27), edited"'))
+    )
     assert _code_hash_in(before) != _code_hash_in(after)

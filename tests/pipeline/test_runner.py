@@ -62,7 +62,11 @@ def test_changed_value_reruns_and_explain_names_the_field(paper_runs):
     assert kc["stages"]["analytic"]["cache"] == "miss"
     assert kc["stages"]["analytic"]["key"] != manifest(paper_runs.base)["stages"]["analytic"]["key"]
     why = "runs: spec values changed (actuator.cam.k_c: 21900.0 -> 25000.0)"
-    readers = [n for n in kc["stages"] if any(r in ("actuator", "actuator.cam", "actuator.cam.k_c") for r in graph.BY_NAME[n].reads)]
+    readers = [
+        n
+        for n in kc["stages"]
+        if any(r in ("actuator", "actuator.cam", "actuator.cam.k_c") for r in graph.BY_NAME[n].reads)
+    ]
     assert readers, "no stage reads actuator.cam.k_c"
     for name in readers:  # the stage that reads the value names it; stages downstream say their upstream changed
         assert kc["stages"][name]["explain"] == why
@@ -176,11 +180,25 @@ def test_two_runs_at_once_into_one_folder_both_complete(tmp_path, paper_runs):
     out = tmp_path / "runs"
     # Both reuse the session cache (a cold pair costs ~20 s on a loaded 2-core machine); what races
     # here is the run id, the temporary folders and their renaming into one runs folder.
-    cmd = [sys.executable, "-m", "pnsa_cli.cli", "run", str(SMALL_SPEC), "--out", str(out), "-q", "--cache", str(paper_runs.cache)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "pnsa_cli.cli",
+        "run",
+        str(SMALL_SPEC),
+        "--out",
+        str(out),
+        "-q",
+        "--cache",
+        str(paper_runs.cache),
+    ]
     env = {"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin", "COLUMNS": "200"}
-    procs = [subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    procs = [
+        subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        for _ in range(2)
+    ]
     results = [p.communicate(timeout=120) + (p.returncode,) for p in procs]
-    for stdout, stderr, code in results:
+    for _stdout, stderr, code in results:
         assert code == 0, stderr
     dirs = sorted(p for p in out.iterdir() if not p.name.startswith("."))
     assert len(dirs) == 2
@@ -235,7 +253,7 @@ def test_interrupted_run_folder_is_not_a_run(tmp_path, paper_runs):
     real = out / paper_runs.base.name
     shutil.copytree(paper_runs.base, real)
     # what a killed process leaves: a hidden temporary folder, even one whose manifest looks complete
-    tmp_run = out / f".tmp-20991231T235959Z_small-pnsa_deadbeef-abc123"
+    tmp_run = out / ".tmp-20991231T235959Z_small-pnsa_deadbeef-abc123"
     shutil.copytree(paper_runs.base, tmp_run)
     assert manifest(tmp_run)["status"] == "complete"
     assert [d for d, _ in runs.all_runs(out)] == [real]
@@ -267,7 +285,8 @@ def test_keyboard_interrupt_in_a_stage_publishes_a_failed_run(tmp_path, monkeypa
 @pytest.mark.xfail(
     strict=True,
     reason="cli.py main(): typer 0.29 (typer/core.py:346) turns KeyboardInterrupt into Exit(130), which app() returns "
-    "with standalone_mode=False, so main exits 130 silently; its `except KeyboardInterrupt` 'interrupted' branch never runs",
+    "with standalone_mode=False, so main exits 130 silently; its `except KeyboardInterrupt` 'interrupted' "
+    "branch never runs",
 )
 def test_keyboard_interrupt_exits_130_saying_interrupted(tmp_path, monkeypatch):
     _patch_analytic(monkeypatch, run=_interrupted)

@@ -36,7 +36,7 @@ def test_report_is_self_contained(report):
     run_dir, page = report
     assert page.startswith("<!doctype html>") and page.rstrip().endswith("</html>")
     lowered = page.lower()
-    for needle in ("src=\"http", "src='http", "href=\"http", "href='http", "<script", "<link", "@import", "url("):
+    for needle in ('src="http', "src='http", 'href="http', "href='http", "<script", "<link", "@import", "url("):
         assert needle not in lowered, needle
     figures = sorted(run_dir.glob("*/figures/*.png"))
     sources = [m.group(2) for m in IMG.finditer(page)]
@@ -55,7 +55,7 @@ def test_report_has_metrics_spec_and_choices(report):
         assert f"<td>{name}</td>" in page, name
     spec_text = (run_dir / "spec.yaml").read_text()
     assert "<pre>" + html.escape(spec_text) + "</pre>" in page
-    assert "<td>actuator.a</td><td class=\"num\">0.0286</td>" in page  # notes table: field, resolved value
+    assert '<td>actuator.a</td><td class="num">0.0286</td>' in page  # notes table: field, resolved value
     assert "Paper values reproduced" in page and "Braun 2018, C.5" in page
     assert "class='complete'>complete</b>" in page
 
@@ -130,7 +130,7 @@ def test_reproduce_writes_md_and_html_with_the_c5_row(reproduced):
     assert {"source", "quantity", "paper", "ours", "unit", "abs_diff", "rel_diff", "run", "note"} == set(row)
     page = (out / "reproduction.html").read_text()
     assert page.startswith("<!doctype html>") and "<td>Braun 2018, C.5</td>" in page and run_dir.name in page
-    assert "src=\"http" not in page and "<script" not in page
+    assert 'src="http' not in page and "<script" not in page
 
 
 def test_reproduce_lists_failed_specs_and_exits_1(tmp_path):

@@ -42,7 +42,9 @@ def expected(paper_runs):
 
 
 def diff_json(paper_runs, *extra, a=None, b=None):
-    r = run_main("diff", a or paper_runs.base.name, b or paper_runs.kc.name, "--out", paper_runs.out, "--format", "json", *extra)
+    r = run_main(
+        "diff", a or paper_runs.base.name, b or paper_runs.kc.name, "--out", paper_runs.out, "--format", "json", *extra
+    )
     assert r.code in (0, 1), r.stderr
     return r, json.loads(r.stdout)
 
@@ -108,7 +110,10 @@ def test_check_exit_codes(paper_runs):
     assert differ.code == 1
     same = run_main("diff", paper_runs.base.name, paper_runs.rerun.name, "--out", paper_runs.out, "--check")
     assert same.code == 0, same.stdout
-    assert same.out_lines[-2:] == ["spec: identical", f"0 of {len(metrics(paper_runs.base))} metrics differ (rtol=1e-09, atol=1e-12)"]
+    assert same.out_lines[-2:] == [
+        "spec: identical",
+        f"0 of {len(metrics(paper_runs.base))} metrics differ (rtol=1e-09, atol=1e-12)",
+    ]
     forced = run_main("diff", paper_runs.base.name, paper_runs.forced.name, "--out", paper_runs.out, "--check")
     assert forced.code == 0  # recomputing the same spec gives the same numbers
 

@@ -1,4 +1,7 @@
-"""RUN references (issue 2: "a path, an id, a unique id prefix, `latest` and `latest~N`") via runs.resolve and `pnsa show`."""
+"""RUN references via runs.resolve and `pnsa show`.
+
+Issue 2: RUN arguments accept "a path, an id, a unique id prefix, `latest` and `latest~N`".
+"""
 
 from __future__ import annotations
 

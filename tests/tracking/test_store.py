@@ -48,7 +48,14 @@ def test_layout(run_dir):
         tables = {f"{t}.parquet" for t in graph.BY_NAME[name].tables}
         assert files - {"figures"} == tables | {"stage.json"}, name
     stage = sorted(p.name for p in (run_dir / "analytic").iterdir())
-    assert stage == ["curves.parquet", "figures", "minimal.parquet", "reproduction.parquet", "stage.json", "stiffness.parquet"]
+    assert stage == [
+        "curves.parquet",
+        "figures",
+        "minimal.parquet",
+        "reproduction.parquet",
+        "stage.json",
+        "stiffness.parquet",
+    ]
 
 
 def test_manifest_fields(run_dir):
@@ -88,7 +95,9 @@ def test_manifest_table_hashes_match_the_files(run_dir):
 def test_spec_yaml_is_the_resolved_spec(paper_runs):
     for run_dir, overrides in ((paper_runs.base, []), (paper_runs.kc, ["actuator.cam.k_c=25000"])):
         written = yaml.safe_load((run_dir / "spec.yaml").read_text())
-        expected = spec_mod.resolved_dict(spec_mod.parse(spec_mod.apply_overrides(yaml.safe_load(SMALL_SPEC.read_text()), overrides)))
+        expected = spec_mod.resolved_dict(
+            spec_mod.parse(spec_mod.apply_overrides(yaml.safe_load(SMALL_SPEC.read_text()), overrides))
+        )
         assert written == expected
         assert written["analytic"]["minimal"] is None and written["stages"] is None  # defaults filled in
     assert yaml.safe_load((paper_runs.kc / "spec.yaml").read_text())["actuator"]["cam"]["k_c"] == 25000.0
@@ -104,7 +113,9 @@ def test_metrics_parquet_columns_and_types(run_dir):
     assert not frame.duplicated(["stage", "metric"]).any()
     assert np.isfinite(frame["value"]).all()
     stage_metrics = {
-        (n, m["name"]): m["value"] for n in stages for m in json.loads((run_dir / n / "stage.json").read_text())["metrics"]
+        (n, m["name"]): m["value"]
+        for n in stages
+        for m in json.loads((run_dir / n / "stage.json").read_text())["metrics"]
     }
     table = dict(zip(zip(frame["stage"], frame["metric"], strict=True), frame["value"], strict=True))
     assert table == stage_metrics
@@ -131,7 +142,8 @@ def test_every_parquet_column_has_a_unit_and_the_run_id(run_dir):
 @pytest.mark.xfail(
     strict=True,
     reason="stages.py _target_table: with no calibration targets the name/met/source columns are built from empty "
-    "lists, so pandas types them float64 and calibration/targets.parquet stores target, met, source as unitless doubles",
+    "lists, so pandas types them float64 and calibration/targets.parquet stores target, met, source as unitless "
+    "doubles",
 )
 def test_numeric_columns_have_a_nonempty_unit(paper_runs):
     offenders = []
@@ -184,7 +196,9 @@ def test_table_requires_a_unit_for_every_column():
 
 
 def test_table_round_trip_keeps_units_description_and_metadata(tmp_path):
-    table = store.Table(pd.DataFrame({"x": [0.0, 1.5], "n": [1, 2], "s": ["a", "b"]}), {"x": "m", "n": "1", "s": ""}, "rows")
+    table = store.Table(
+        pd.DataFrame({"x": [0.0, 1.5], "n": [1, 2], "s": ["a", "b"]}), {"x": "m", "n": "1", "s": ""}, "rows"
+    )
     store.write_table(tmp_path / "t.parquet", table, run_id="R1", stage="S")
     back = store.read_table(tmp_path / "t.parquet")
     pd.testing.assert_frame_equal(back.frame, table.frame)
@@ -195,7 +209,9 @@ def test_table_round_trip_keeps_units_description_and_metadata(tmp_path):
 
 def test_cache_has_only_complete_entries(tmp_path):
     cache = store.Cache(tmp_path / "cache")
-    out = store.StageOutput(tables={"t": store.Table(pd.DataFrame({"x": [1.0]}), {"x": "m"})}, metrics=[store.Metric("m", 1.0, "m")])
+    out = store.StageOutput(
+        tables={"t": store.Table(pd.DataFrame({"x": [1.0]}), {"x": "m"})}, metrics=[store.Metric("m", 1.0, "m")]
+    )
     assert not cache.has("s", "k")
     cache.save("s", "k", out, {})
     assert cache.has("s", "k")
@@ -205,3 +221,32 @@ def test_cache_has_only_complete_entries(tmp_path):
     assert loaded.metric("m") == 1.0
     (tmp_path / "cache" / "s" / ".tmp-k2-0000").mkdir()  # an interrupted save
     assert not cache.has("s", "k2")
+
+
+def test_concurrent_saves_of_one_key_leave_one_complete_entry(tmp_path):
+    """Two writers of the same key at once (two `pnsa run` of one spec): both succeed, one entry stays."""
+    import threading
+
+    cache = store.Cache(tmp_path / "cache")
+    frame = pd.DataFrame({"x": np.linspace(0.0, 1.0, 2000)})
+    out = store.StageOutput(
+        tables={f"t{i}": store.Table(frame, {"x": "m"}) for i in range(5)}, metrics=[store.Metric("m", 2.0)]
+    )
+    barrier, errors = threading.Barrier(4), []
+
+    def save():
+        barrier.wait()
+        try:
+            cache.save("s", "k", out, {})
+        except Exception as exc:  # noqa: BLE001 - collected and asserted below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=save) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == []
+    assert sorted(p.name for p in (tmp_path / "cache" / "s").iterdir()) == ["k"]
+    loaded, info = cache.load("s", "k")
+    assert sorted(loaded.tables) == [f"t{i}" for i in range(5)] and loaded.metric("m") == 2.0
