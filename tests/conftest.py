@@ -48,6 +48,9 @@ def run_main(*args: str | Path) -> CliResult:
     from pnsa_cli import cli
 
     out, err = io.StringIO(), io.StringIO()
+    # cli.py fixes the console width at import from COLUMNS (200 off a terminal); pytest-xdist workers may
+    # inherit a narrow COLUMNS, and rich then folds run ids across lines. Tests read whole lines: use 200.
+    cli.out_console.width = cli.err_console.width = 200
     argv = sys.argv
     sys.argv = ["pnsa", *map(str, args)]
     code = 0
