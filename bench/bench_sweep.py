@@ -1,6 +1,6 @@
 """Benchmark: the same 8-point sweep with 1 and 2 workers, and the per-point overhead of Dask vs the pool.
 
-1. Scaling (issue 8 target: >= 1.8x with 2 workers on 2 cores): the paper's PNSA spec swept over 8
+1. Scaling (issue 8 target: >= 1.8x with 2 workers on 2 cores): the paper's PNSA (analytic) swept over 8
    values of actuator.cam.k_c, every point a cache miss (a fresh runs folder each time), once
    in-process (1 worker) and once on a 2-worker process pool. Sweep figures are off (they are drawn
    in the parent after the points, the same for both); stage figures are on (part of each point).
@@ -28,7 +28,7 @@ from pnsa_cli.sweep.grid import make_grid, parse_grid_option  # noqa: E402
 from pnsa_cli.sweep.sweep import SweepDefinition, prepare, run_sweep  # noqa: E402
 from pnsa_cli.tracking import store  # noqa: E402
 
-SPEC = ROOT / "specs" / "paper" / "braun2018-pnsa.yaml"
+SPEC = ROOT / "specs" / "sweeps" / "pnsa-analytic.yaml"  # the paper PNSA, analytic stage only
 SCALING_GRID = "actuator.cam.k_c=16000:30000:8"
 OVERHEAD_GRID = "actuator.cam.k_c=16000:31000:16"
 TARGET_SPEEDUP = 1.8

@@ -151,7 +151,11 @@ class InProcessExecutor:
 
 
 def _worker_init() -> None:
+    # Ctrl-C reaches the whole process group: only the parent acts on it. SIGTERM (how the parent
+    # stops workers) must simply end the worker, not raise the CLI's KeyboardInterrupt handler it
+    # inherited by fork, which would print a traceback from an idle worker.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 class ProcessPoolExecutor:

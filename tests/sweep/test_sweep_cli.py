@@ -289,3 +289,77 @@ def test_killed_sweep_resumes_without_recomputing_completed_points(tmp_path, swe
             hits.add(m["spec_hash"])
     assert before <= hits  # every point completed before the kill came from the cache
     assert info["cached"] == len(hits) and info["cached"] < 12
+
+
+@pytest.mark.slow
+@pytest.mark.real_stage
+def test_dask_local_cluster_from_the_command_line(tmp_path, sweep_cli):
+    """`--dask local`: a LocalCluster of 2 worker processes (fresh interpreters, the real stages)."""
+    out = tmp_path / "runs"
+    res = sweep_cli(
+        "sweep",
+        SMALL_SPEC,
+        "--grid",
+        "actuator.cam.k_c=17000,23000",
+        "--dask",
+        "local",
+        "--workers",
+        "2",
+        "--out",
+        out,
+        "-q",
+        "--no-figures",
+    )
+    assert res.code == 0, res.stderr
+    [d] = sweep_dirs(out)
+    info = json.loads((d / "sweep.json").read_text())
+    assert info["attempts"][0]["executor"] == {"kind": "dask", "scheduler": "local", "workers": 2, "processes": True}
+    assert info["done"] == 2 and len(published(out)) == 2
+
+
+def done_points(out: Path) -> int:
+    """Points the sweep has recorded as done (sweep.json is replaced atomically, so it is always whole)."""
+    files = [d / "sweep.json" for d in sweep_dirs(out) if (d / "sweep.json").is_file()]
+    return json.loads(files[0].read_text())["done"] if files else 0
+
+
+def test_ctrl_c_on_the_pool_marks_the_sweep_interrupted(tmp_path):
+    """SIGINT to the parent of a 2-worker pool: exit 130, folder marked interrupted, workers stopped."""
+    out = tmp_path / "runs"
+    args = [
+        "sweep",
+        str(SMALL_SPEC),
+        "--grid",
+        "actuator.cam.k_c=15000:30000:16",
+        "--workers",
+        "2",
+        "--out",
+        str(out),
+        "-q",
+        "--no-figures",
+    ]
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.Popen(
+        [sys.executable, str(FAST_CLI), *args],
+        cwd=REPO,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while done_points(out) < 2:
+            assert proc.poll() is None and time.monotonic() < deadline, "sweep ended or stalled before Ctrl-C"
+            time.sleep(0.02)
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, stderr
+    assert "sweep interrupted: the same command resumes it" in stderr and "Traceback" not in stderr
+    [d] = sweep_dirs(out)
+    info = json.loads((d / "sweep.json").read_text())
+    assert info["status"] == "interrupted" and info["attempts"][0]["status"] == "interrupted"
+    assert 2 <= info["done"] < 16 and info["pending"] == 16 - info["done"]
