@@ -250,3 +250,19 @@ def test_concurrent_saves_of_one_key_leave_one_complete_entry(tmp_path):
     assert sorted(p.name for p in (tmp_path / "cache" / "s").iterdir()) == ["k"]
     loaded, info = cache.load("s", "k")
     assert sorted(loaded.tables) == [f"t{i}" for i in range(5)] and loaded.metric("m") == 2.0
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="store.py _atomic_write_bytes: tempfile.mkstemp creates files 0600 and os.replace keeps that, so every "
+    "run file (report.html, manifest.json, tables) is private to its owner instead of following the umask",
+)
+def test_run_files_follow_the_umask(paper_runs):
+    import os
+    import stat
+
+    old = os.umask(0)
+    os.umask(old)
+    wanted = 0o666 & ~old  # what open(path, "w") would create
+    modes = {p.name: stat.S_IMODE(p.stat().st_mode) for p in paper_runs.base.iterdir() if p.is_file()}
+    assert modes == dict.fromkeys(modes, wanted)
