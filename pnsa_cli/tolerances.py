@@ -191,3 +191,9 @@ SWEEP_VALUE_SIG_DIGITS = 15
 SWEEP_TABLE_FLUSH_S = 1.0
 # Seconds to wait for a Dask scheduler to answer before the sweep fails with a one-line error.
 SWEEP_DASK_CONNECT_TIMEOUT_S = 30
+# BLAS threads per process-pool worker: the sweep's parallelism is its points. OpenBLAS's default
+# (one spinning thread per core in every worker) oversubscribes the cores: measured on 2 cores, 4
+# analytic points took 10.9 s on 2 workers vs 10.5 s in-process; with 1 thread, 4.0 s vs 7.8 s
+# (one moment of a shared, loaded machine; later runs there varied by 2x either way).
+# (Dask's nanny already starts its worker processes with OPENBLAS/OMP/MKL_NUM_THREADS=1.)
+SWEEP_WORKER_BLAS_THREADS = 1

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pnsa_cli.tolerances import SWEEP_DASK_CONNECT_TIMEOUT_S
+from pnsa_cli.tolerances import SWEEP_DASK_CONNECT_TIMEOUT_S, SWEEP_WORKER_BLAS_THREADS
 
 
 @dataclass(frozen=True)
@@ -150,12 +150,50 @@ class InProcessExecutor:
             yield run_point(task)
 
 
+_BLAS_SET_THREADS = (
+    "openblas_set_num_threads",
+    "openblas_set_num_threads64_",
+    "scipy_openblas_set_num_threads",
+    "scipy_openblas_set_num_threads64_",
+)
+
+
+def limit_blas_threads(n: int) -> list[str]:
+    """Set the thread count of every OpenBLAS loaded in this process; return the libraries set.
+
+    A forked worker has numpy and scipy loaded already, so OPENBLAS_NUM_THREADS would come too late;
+    this calls each loaded OpenBLAS's own setter (what threadpoolctl does). Linux only (it reads the
+    process's memory map); elsewhere it sets nothing and the BLAS default stays.
+    """
+    import ctypes
+
+    try:
+        with open("/proc/self/maps", encoding="utf-8") as fh:  # a process's own memory map, not a project file
+            paths = {line.split()[-1] for line in fh if "openblas" in line.lower() and line.rstrip().endswith(".so")}
+    except OSError:
+        return []
+    done = []
+    for path in sorted(paths):
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for symbol in _BLAS_SET_THREADS:
+            setter = getattr(lib, symbol, None)
+            if setter is not None:
+                setter(ctypes.c_int(n))
+                done.append(os.path.basename(path))
+                break
+    return done
+
+
 def _worker_init() -> None:
     # Ctrl-C reaches the whole process group: only the parent acts on it. SIGTERM (how the parent
     # stops workers) must simply end the worker, not raise the CLI's KeyboardInterrupt handler it
     # inherited by fork, which would print a traceback from an idle worker.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    limit_blas_threads(SWEEP_WORKER_BLAS_THREADS)
 
 
 class ProcessPoolExecutor:

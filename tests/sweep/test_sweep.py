@@ -235,3 +235,32 @@ def test_real_stage_with_figures_on_the_pool(tmp_path):
     for run_id in result.table["run_id"]:
         figs = sorted(p.name for p in (out / run_id / "analytic" / "figures").glob("*.png"))
         assert figs == ["analytic_curves.png", "analytic_modes.png", "analytic_stiffness.png"]
+
+
+def blas_threads() -> dict[str, int]:
+    """Thread count of every OpenBLAS loaded in this process, read with its own getter."""
+    import ctypes
+
+    with open("/proc/self/maps", encoding="utf-8") as fh:
+        paths = {line.split()[-1] for line in fh if "openblas" in line.lower() and line.rstrip().endswith(".so")}
+    out = {}
+    for path in paths:
+        lib = ctypes.CDLL(path)
+        for sym in ("openblas_get_num_threads", "scipy_openblas_get_num_threads64_", "scipy_openblas_get_num_threads"):
+            if hasattr(lib, sym):
+                out[path.rsplit("/", 1)[-1]] = getattr(lib, sym)()
+                break
+    return out
+
+
+def test_pool_workers_run_single_threaded_blas():
+    """The pool's worker initializer sets every loaded OpenBLAS to SWEEP_WORKER_BLAS_THREADS."""
+    import scipy.linalg  # noqa: F401 - load scipy's OpenBLAS too, as the stages do
+
+    from pnsa_cli.tolerances import SWEEP_WORKER_BLAS_THREADS
+
+    parent = blas_threads()
+    with ProcessPoolExecutor(2) as ex:
+        workers = ex._pool.submit(blas_threads).result()
+    assert len(workers) == len(parent) >= 1, (parent, workers)
+    assert set(workers.values()) == {SWEEP_WORKER_BLAS_THREADS}, workers
