@@ -1,0 +1,2 @@
+name: ok
+description: !!python/name:os.getcwd ''

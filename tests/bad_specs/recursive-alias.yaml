@@ -1,0 +1,2 @@
+name: loop
+notes: &x {a: *x}

@@ -1,0 +1,3 @@
+name: tabs
+actuator:
+	leaf: {}

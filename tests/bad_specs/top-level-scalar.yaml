@@ -1,0 +1,1 @@
+braun2018-pnsa
