@@ -38,12 +38,12 @@ SetOpt = Annotated[list[str] | None, typer.Option("--set", help="Override a spec
 
 
 def load_spec(path: Path, overrides: list[str] | None) -> Spec:
-    from pnsa_cli.tracking.store import read_spec_file
+    from pnsa_cli.tracking.store import attach_referenced_files, read_spec_file
 
     data = read_spec_file(path)
     if overrides:
         data = apply_overrides(data, overrides)
-    return parse(data)
+    return parse(attach_referenced_files(data, path.parent))
 
 
 @app.command()
@@ -176,7 +176,7 @@ def diff(
         payload = {
             "a": run_a.name,
             "b": run_b.name,
-            "metrics": json.loads(metrics.to_json(orient="records")),
+            "metrics": [_json_row(r) for r in metrics.to_dict(orient="records")],
             "spec": result.spec.to_dict(orient="records"),
         }
         sys.stdout.write(json.dumps(payload, indent=2) + "\n")
@@ -203,6 +203,15 @@ def diff(
         out_console.print(f"{differing} of {len(result.metrics)} metrics differ (rtol={rtol:g}, atol={atol:g})")
     if check and result.any_metric_differs:
         raise typer.Exit(1)
+
+
+def _json_row(row: dict) -> dict:
+    """A metrics row as JSON: floats exactly (repr round-trips), NaN as null, numpy scalars as Python."""
+    out = {}
+    for key, value in row.items():
+        value = value.item() if hasattr(value, "item") else value
+        out[key] = None if isinstance(value, float) and value != value else value
+    return out
 
 
 @app.command()
@@ -252,6 +261,8 @@ def main() -> None:
     signal.signal(signal.SIGTERM, _terminate)
     try:
         code = app(standalone_mode=False)
+        if code == 130:  # typer turns Ctrl-C (and our SIGTERM handler) into Exit(130)
+            err_console.print("interrupted", markup=False)
         if isinstance(code, int) and code:
             sys.exit(code)
     except SpecError as exc:
@@ -268,11 +279,12 @@ def main() -> None:
         err_console.print("interrupted", markup=False)
         sys.exit(130)
     except typer.Exit as exc:
+        if exc.exit_code == 130:
+            err_console.print("interrupted", markup=False)
         sys.exit(exc.exit_code)
     except Exception as exc:  # noqa: BLE001 - last line of defence: one line, never a traceback
-        import click
-
-        if isinstance(exc, click.exceptions.ClickException):
+        # usage errors: typer raises its own vendored click's exceptions, so test by behaviour
+        if callable(getattr(exc, "show", None)) and isinstance(getattr(exc, "exit_code", None), int):
             exc.show()
             sys.exit(exc.exit_code)
         if os.environ.get("PNSA_DEBUG"):

@@ -17,7 +17,7 @@ from pydantic.fields import FieldInfo
 
 from pnsa_cli.errors import SpecError
 
-STAGE_NAMES = ("calibration", "analytic", "mechanism", "dynamics")
+STAGE_NAMES = ("calibration", "analytic", "mechanism", "dynamics", "codesign", "spool")
 
 # Names of the calibration targets (pnsa_cli.mechanisms.calibration.TARGETS; a test keeps them equal)
 CALIBRATION_TARGETS = ("k_a_origin_qm_zero", "q_m0", "stiffness_log_slope", "q_eq_at_qm_zero", "lever_size")
@@ -254,6 +254,138 @@ class Dynamics(Section):
     swing: Swing = Field(default_factory=Swing, description="Swing task (Fig. 8 analogue)")
 
 
+class RobotModel(Section):
+    """The robot, from a URDF file (Schmit & Okada 2012, Fig. 2 for the paper's arm)."""
+
+    urdf: str = Field(description="URDF file, relative to the spec file's folder", min_length=1, max_length=4096)
+    urdf_xml: str | None = Field(
+        None, description="Contents of the URDF, filled in when the spec is loaded (part of the cache key)", max_length=5_000_000
+    )
+    end_effector: str = Field("end_effector", description="Name of the end-effector frame in the URDF", min_length=1, max_length=200)
+
+    @model_validator(mode="after")
+    def _well_formed(self) -> RobotModel:
+        if self.urdf_xml is not None:
+            import xml.etree.ElementTree as ET
+
+            try:
+                root = ET.fromstring(self.urdf_xml)
+            except ET.ParseError as exc:
+                raise ValueError(f"urdf: not well-formed XML ({exc})") from None
+            if root.tag != "robot":
+                raise ValueError(f"urdf: the root element is <{root.tag}>, a URDF needs <robot>")
+        return self
+
+
+class Waypoint(Section):
+    """A Cartesian position where the end effector must stop during a time window (Table 1, (7)-(10))."""
+
+    name: str = Field(description="Label, e.g. p1", min_length=1, max_length=64)
+    t: list[Annotated[float, Field(ge=0, le=1e6)]] = Field(description="Stop window [t1, t2], t1 = t2 for a single instant [s]", min_length=2, max_length=2)
+    position: list[Annotated[float, Field(ge=-1e3, le=1e3)]] = Field(description="End-effector position (x, y, z) [m]", min_length=3, max_length=3)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Waypoint:
+        if self.t[1] < self.t[0]:
+            raise ValueError(f"t: window end {self.t[1]:g} s is before its start {self.t[0]:g} s")
+        return self
+
+
+class Task(Section):
+    """The repetitive task: a period, stop windows at waypoints, boundary conditions (2)."""
+
+    period: float = quantity("s", "Period T of the motion", gt=0, le=1e5)
+    waypoints: list[Waypoint] = Field(description="Stop windows in time order", min_length=1, max_length=100)
+    elbow: Literal["up", "down"] = Field("up", description="Inverse-kinematics branch for the waypoints")
+    periodic: bool = Field(True, description="q(0) = q(T), qd(0) = qd(T) (boundary conditions (2))")
+
+    @model_validator(mode="after")
+    def _windows(self) -> Task:
+        previous = None
+        for i, w in enumerate(self.waypoints):
+            if w.t[1] > self.period + 1e-9:
+                raise ValueError(f"waypoints.{i}.t: window ends at {w.t[1]:g} s, after the period {self.period:g} s")
+            if previous is not None and w.t[0] < previous[1]:
+                raise ValueError(f"waypoints.{i}.t: window starts at {w.t[0]:g} s, before the previous one ends ({previous[1]:g} s)")
+            previous = w.t
+        if self.waypoints[0].t[0] != 0.0 or abs(self.waypoints[-1].t[1] - self.period) > 1e-9:
+            raise ValueError(
+                "waypoints: the first window must start at 0 s and the last must end at the period "
+                f"({self.period:g} s); the motion is defined between windows only (Table 1 repeats p1 at t = T)"
+            )
+        return self
+
+
+class StiffnessConstraint(Section):
+    """Lower bounds on one spring's stiffness -dw/dq at the joint angles of some waypoints (Fig. 7)."""
+
+    joint: int = count("Joint number, 1-based (u1, u2, u3 of Table 2)", ge=1, le=100)
+    k_min: float = quantity("Nm/rad", "Smallest stiffness allowed at each point (Fig. 7: 0.05)", ge=-1e6, le=1e6)
+    at_waypoints: list[str] = Field(description="Waypoint names whose joint angle gets the bound", min_length=1, max_length=100)
+
+
+class Codesign(Section):
+    """Spring-trajectory co-design (Schmit & Okada 2012, Sections 3-5)."""
+
+    time_intervals: int = count("N_t: trajectory Hermite intervals over the period (window edges must be node times)", 40, ge=2, le=2000)
+    gauss_points: int = count("Gauss-Legendre points per interval for the cost integrals", 4, ge=2, le=16)
+    spring_intervals: int = count("N: Hermite intervals of each spring over its range", 6, ge=1, le=200)
+    lambda_nonlinear: float = quantity("s rad^4", "Curvature penalty weight lambda_i of the nonlinear springs (Fig. 5: 0.2)", 0.2, ge=0, le=1e12)
+    spring_range: Literal["joint_limits"] | list[list[float]] = Field(
+        "joint_limits", description="Range [q_min, q_max] of each spring [rad]: the URDF joint limits, or one pair per joint"
+    )
+    max_iterations: int = count("SQP iteration cap of each outer optimisation", 300, ge=1, le=100_000)
+    tolerance: float = quantity("1", "SQP function tolerance", 1e-10, gt=0, le=1)
+    lambda_sweep: list[Annotated[float, Field(ge=0, le=1e12)]] = Field(
+        default_factory=lambda: [0.02, 0.2, 2.0, 20.0, 200.0], description="Fig. 6: lambda values for the first sweep joint [s rad^4]", max_length=50
+    )
+    sweep_joint: int = count("Joint of the lambda sweep and of Fig. 5(a), 1-based", 1, ge=1, le=100)
+    stiffness_constraint: StiffnessConstraint | None = Field(None, description="Fig. 7: stiffness lower bounds")
+    compare_with_table2: bool = Field(False, description="Add Schmit 2012 Table 2 rows to the reproduction (only for the paper's task)")
+
+    @model_validator(mode="after")
+    def _ranges(self) -> Codesign:
+        if isinstance(self.spring_range, list):
+            for i, pair in enumerate(self.spring_range):
+                if len(pair) != 2 or not all(math.isfinite(v) for v in pair) or not pair[0] < pair[1]:
+                    raise ValueError(f"spring_range.{i}: needs [q_min, q_max] with q_min < q_max (got {pair})")
+        return self
+
+
+class SpoolJoint(Section):
+    """Cable-spool realisation of one joint's spring (Schmit & Okada 2012, Sec. 6)."""
+
+    reduction_ratio: float = quantity("1", "Spool angle per joint angle n (phi = n q)", 1.0, gt=0, le=100)
+    anchor_distance: float = quantity("m", "Distance from the spool axis to the linear spring's anchor", 0.15, gt=0, le=10)
+    max_radius: float = quantity("m", "Target largest spool radius; sets the spring stiffness (paper: 19 to 93 mm)", 0.05, gt=0, le=5)
+    pre_extension: float = quantity("m", "Pre-extension of the linear spring at the spool's first angle", 0.2, gt=0, le=10)
+    shift_margin: float = quantity(
+        "1", "Counter-spool torque c = max(w, 0) + margin * max|w|: a larger margin keeps the variable spool's torque away "
+        "from zero, which keeps its outline convex", 2.0, gt=0, le=100,
+    )
+
+    @model_validator(mode="after")
+    def _inside_anchor(self) -> SpoolJoint:
+        if not self.max_radius < self.anchor_distance:
+            raise ValueError(f"max_radius ({self.max_radius:g} m) must be smaller than anchor_distance ({self.anchor_distance:g} m)")
+        return self
+
+
+class Spool(Section):
+    """Noncircular cable spools that realise the co-designed springs (Schmit & Okada 2012, Sec. 6)."""
+
+    design: Literal["nonlinear", "linear"] = Field("nonlinear", description="Which co-designed spring to realise")
+    trajectory: Literal["optimal", "initial"] = Field("optimal", description="On which trajectory the spring was designed")
+    range: Literal["trajectory", "spring"] = Field(
+        "trajectory", description="Joint range to realise: the range the trajectory visits (plus margin) or the whole spring range"
+    )
+    range_margin: float = quantity("rad", "Margin added on both sides of the visited range", 0.05, ge=0, le=1)
+    points: int = count("Joint-angle samples of the target torque profile", 181, ge=11, le=20_001)
+    outline_points: int = count("Points of each spool outline", 721, ge=31, le=100_001)
+    check_points: int = count("Joint angles of the forward check (between the samples)", 1001, ge=11, le=100_001)
+    joints: list[SpoolJoint] = Field(description="One entry per joint, in joint order", min_length=1, max_length=100)
+
+
 class Spec(Section):
     """A pnsa design: which stages to run and the sections they read."""
 
@@ -276,6 +408,10 @@ class Spec(Section):
     analytic: Analytic | None = None
     mechanism: Mechanism | None = None
     dynamics: Dynamics | None = None
+    robot: RobotModel | None = None
+    task: Task | None = None
+    codesign: Codesign | None = None
+    spool: Spool | None = None
 
 
 # ----------------------------------------------------------------------------------------------
@@ -373,6 +509,9 @@ def cross_checks(data: dict[str, Any]) -> list[tuple[str, str]]:
     needs_actuator = [k for k in ("analytic", "mechanism", "dynamics", "calibration") if data.get(k) is not None]
     if needs_actuator and data.get("actuator") is None and not misspelled_section:
         problems.append(("actuator", f"required field is missing (the {needs_actuator[0]} section models this actuator)"))
+    for section, needed in (("codesign", ("robot", "task")), ("spool", ("codesign",))):
+        if data.get(section) is not None and not misspelled_section:
+            problems += [(n, f"required field is missing (the {section} stage needs it)") for n in needed if data.get(n) is None]
     if data.get("dynamics") is not None and data.get("mechanism") is None and not misspelled_section:
         problems.append(("mechanism", "required field is missing (the dynamics stage runs on the exact mechanism's torque map)"))
     notes = data.get("notes")
@@ -393,9 +532,46 @@ def parse(data: Any) -> Spec:
     except ValidationError as exc:
         problems += [_message(e, Spec) for e in exc.errors(include_url=False)]
         spec = None
+    if spec is not None:
+        problems += relations(spec)
     if problems:
         raise SpecError(sorted(set(problems), key=problems.index))
     return spec
+
+
+def relations(spec: Spec) -> list[tuple[str, str]]:
+    """Problems between sections of an otherwise valid spec."""
+    problems: list[tuple[str, str]] = []
+    if spec.robot is not None and spec.robot.urdf_xml is None:
+        problems.append(("robot.urdf", "the URDF file was not read (load specs with pnsa, which reads it beside the spec)"))
+    if spec.dynamics is not None and spec.mechanism is not None:
+        top = spec.mechanism.q_m_max
+        for task in ("stance", "swing"):
+            levels = getattr(spec.dynamics, task).slider.levels
+            if max(levels) > top + 1e-12:
+                problems.append((f"dynamics.{task}.slider.levels", f"must stay <= mechanism.q_m_max = {top:g} (got {max(levels):g})"))
+        for key in ("q_m_start", "q_m_end"):
+            if getattr(spec.dynamics.step, key) > top + 1e-12:
+                problems.append((f"dynamics.step.{key}", f"must be <= mechanism.q_m_max = {top:g}"))
+    if spec.mechanism is not None and max(spec.mechanism.datasheet_settings) > spec.mechanism.q_m_max + 1e-12:
+        problems.append(("mechanism.datasheet_settings", f"must stay <= mechanism.q_m_max = {spec.mechanism.q_m_max:g}"))
+    if spec.codesign is not None and spec.task is not None:
+        dt = spec.task.period / spec.codesign.time_intervals
+        for i, w in enumerate(spec.task.waypoints):
+            for edge in w.t:
+                if abs(edge / dt - round(edge / dt)) > 1e-9 * max(1.0, edge / dt):
+                    problems.append((f"task.waypoints.{i}.t", f"window edge {edge:g} s is not a node time (a multiple of period / "
+                                     f"codesign.time_intervals = {dt:g} s)"))
+                    break
+        sc = spec.codesign.stiffness_constraint
+        names = [w.name for w in spec.task.waypoints]
+        if sc is not None:
+            for name in sc.at_waypoints:
+                if name not in names:
+                    problems.append(("codesign.stiffness_constraint.at_waypoints", f"'{name}' is not a waypoint (have {', '.join(names)})"))
+        if len(set(names)) != len(names):
+            problems.append(("task.waypoints", "waypoint names must be distinct"))
+    return problems
 
 
 def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:

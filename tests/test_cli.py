@@ -46,11 +46,6 @@ def test_every_command_has_help(command):
     assert r.code == 0 and "Usage:" in r.stdout and "internal error" not in r.stderr
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="cli.py main(): `isinstance(exc, click.exceptions.ClickException)` never matches, because typer 0.29 "
-    "raises its vendored typer._click exceptions; usage errors print 'internal error: UsageError: ...' and exit 1",
-)
 @pytest.mark.parametrize(
     "args",
     [
@@ -70,11 +65,6 @@ def test_usage_errors_exit_2_with_usage(args):
     assert "Usage:" in r.stderr or "Error" in r.stderr
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="cli.py main(): `pnsa` with no arguments prints the help and then 'internal error: NoArgsIsHelpError:' "
-    "(exit 1), for the same typer._click vs click mismatch",
-)
 def test_no_arguments_prints_help_only():
     r = run_main()
     assert "Usage:" in r.stdout + r.stderr

@@ -37,7 +37,8 @@ class Stage:
     reads     -- spec paths whose resolved values enter the cache key
     needs     -- stages whose outputs this one consumes
     tables    -- the tables it produces (checked after it runs)
-    code      -- numeric modules whose source enters the cache key
+    code      -- numeric modules (or packages) whose source enters the cache key, with the stage's own
+                 adapter and figure modules
     key_metrics -- metrics `pnsa runs` shows
     """
 
@@ -97,6 +98,28 @@ STAGES: list[Stage] = [
         code=("pnsa_cli.dynamics", "pnsa_cli.mechanisms.actuators"),
         key_metrics=("swing_max_flexion", "stance_peak_power"),
     ),
+    Stage(
+        name="codesign",
+        run=stages.codesign,
+        figures=figures.codesign_figures,
+        section="codesign",
+        reads=("robot", "task", "codesign"),
+        needs=(),
+        tables=("trajectory", "springs", "nodes", "table2", "lambda_sweep", "waypoints", "path", "reproduction"),
+        code=("pnsa_cli.springs", "pnsa_cli.robot", "pnsa_cli.trajectory"),
+        key_metrics=("cost_nonlinear_optimal", "saving_nonlinear_optimal"),
+    ),
+    Stage(
+        name="spool",
+        run=stages.spool,
+        figures=figures.spool_figures,
+        section="spool",
+        reads=("spool", "robot"),
+        needs=("codesign",),
+        tables=("profiles", "validation"),
+        code=("pnsa_cli.spool", "pnsa_cli.springs.hermite"),
+        key_metrics=(),
+    ),
 ]
 
 BY_NAME = {s.name: s for s in STAGES}
@@ -126,9 +149,8 @@ def _module_source(module: str) -> str:
 def code_hash(stage_name: str) -> str:
     stage = BY_NAME[stage_name]
     h = hashlib.sha256(__version__.encode())
-    h.update(inspect.getsource(stage.run).encode())
-    h.update(inspect.getsource(stage.figures).encode())
-    for module in stage.code:
+    # The whole adapter and figure modules, not only the two functions: the helpers they call count too.
+    for module in (stage.run.__module__, stage.figures.__module__, *stage.code):
         h.update(_module_source(module).encode())
     return h.hexdigest()[:16]
 

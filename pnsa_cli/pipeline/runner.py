@@ -162,7 +162,7 @@ def run_spec(
                     _check_tables(stage, output)
                     figures = stage.figures(output, spec)
                     try:
-                        cache.save(stage.name, key, output, figures)
+                        cache.save(stage.name, key, output, figures, replace=force)
                     finally:
                         for fig in figures.values():
                             plt.close(fig)

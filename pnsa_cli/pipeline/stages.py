@@ -19,10 +19,11 @@ from pnsa_cli.mechanisms import calibration as cal
 from pnsa_cli.mechanisms import closed_form as cf
 from pnsa_cli.mechanisms import pnsa
 from pnsa_cli.mechanisms.actuators import sea_bound_contact, sea_bound_free
-from pnsa_cli.mechanisms.cam import cam_state
+from pnsa_cli.mechanisms.cam import cam_state, k_II3_energy
 from pnsa_cli.mechanisms.composite import CompositeModel
 from pnsa_cli.mechanisms.datasheet import datasheet
 from pnsa_cli.mechanisms.equilibria import equilibria, hysteresis_sweep
+from pnsa_cli.mechanisms.leaf_spring import k_I1_beam_column
 from pnsa_cli.spec import CALIBRATION_PARAMETERS, Actuator, Spec
 from pnsa_cli.tracking.store import Metric, StageOutput, Table
 
@@ -162,13 +163,13 @@ def _parameter_table(rows) -> Table:
 def _target_table(targets, sources, tolerance: float = 0.1) -> Table:
     frame = pd.DataFrame(
         {
-            "target": [t.name for t in targets],
+            "target": pd.Series([t.name for t in targets], dtype="object"),
             "wanted": pd.Series([t.wanted for t in targets], dtype="float64"),
             "achieved": pd.Series([t.achieved for t in targets], dtype="float64"),
             "weight": pd.Series([t.weight for t in targets], dtype="float64"),
             "residual": pd.Series([t.residual for t in targets], dtype="float64"),
-            "met": [abs(t.achieved - t.wanted) <= tolerance * (abs(t.wanted) or 1.0) for t in targets],
-            "source": [sources.get(t.name, "") for t in targets],
+            "met": pd.Series([abs(t.achieved - t.wanted) <= tolerance * (abs(t.wanted) or 1.0) for t in targets], dtype="bool"),
+            "source": pd.Series([sources.get(t.name, "") for t in targets], dtype="object"),
         }
     )
     units = {"target": "", "wanted": "target's unit", "achieved": "target's unit", "weight": "1", "residual": "1", "met": "bool", "source": ""}
@@ -476,6 +477,10 @@ def _mechanism_metrics(f, eq, sweep, s, p, c, k_exact) -> list[Metric]:
         Metric("a", p.a, "m", "lever arm OA used by the models"),
         Metric("e", p.e, "m", "connector AB used by the models"),
         Metric("k_II1", s.k_II1, "Nm/rad", "cam stiffness at the origin (27)"),
+        Metric("k_II3_printed", float(cf.k_II3(c)), "Nm/rad^3", "cam cubic coefficient as printed in (26)"),
+        Metric("k_II3_corrected", k_II3_energy(c), "Nm/rad^3", "energy-consistent cam cubic coefficient (docs/paper-notes.md)"),
+        Metric("k_I1_at_0_printed", float(cf.k_I1(0.0, p)), "Nm/rad", "(23) at q_m = 0"),
+        Metric("k_I1_at_0_beam_column", float(k_I1_beam_column(0.0, p)), "Nm/rad", "exact leaf slope at q_m = 0 with the tension's stiffening"),
         Metric("k_total_min", s.k_total_min, "Nm/rad", "exact k_a(0, 0)"),
         Metric("k_total_max", float(k_exact[-1]), "Nm/rad", "exact k_a(0, q_m_max)"),
         Metric("q_eq_max", eq.q_eq_max, "rad", "largest stable equilibrium deflection over the slider range"),
@@ -605,3 +610,273 @@ def dynamics(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutpu
         f"The printed SEA bounds agree with the eigenvalue computation to {max(km.sea_bound_max_rel_error_free, km.sea_bound_max_rel_error_contact):.1e} (relative, whole grid).",
     ]
     return StageOutput(tables=tables, metrics=metrics, notes=notes)
+
+
+# ----------------------------------------------------------------------------------------------
+# Spring-trajectory co-design (Schmit & Okada 2012)
+
+
+def codesign_robot(spec: Spec):
+    from pnsa_cli.robot.model import Robot
+
+    try:
+        return Robot.from_urdf_string(spec.robot.urdf_xml, ee_frame=spec.robot.end_effector)
+    except ValueError as exc:
+        raise NumericsError(f"robot.urdf: {exc}") from None
+
+
+def codesign(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
+    """Table 2 designs (none, linear, nonlinear x initial, optimal), the lambda sweep (Fig. 6), Fig. 7."""
+    from pnsa_cli.robot.ik import inverse_kinematics
+    from pnsa_cli.trajectory import designs
+    from pnsa_cli.trajectory.hermite_traj import StopWindow
+
+    cd, task = spec.codesign, spec.task
+    robot = codesign_robot(spec)
+    labels = [f"task.waypoints.{i} ({w.name})" for i, w in enumerate(task.waypoints)]
+    q_bar = inverse_kinematics(robot, np.array([w.position for w in task.waypoints]), elbow=task.elbow, names=labels)
+    windows = [StopWindow(t1=w.t[0], t2=w.t[1], q_bar=q_bar[i], name=w.name) for i, w in enumerate(task.waypoints)]
+    q_min, q_max = _spring_range(cd, robot)
+    comp = designs.compare_designs(
+        robot, windows, task.period, q_min, q_max, n_t=cd.time_intervals, n_spring=cd.spring_intervals,
+        lam_nonlinear=cd.lambda_nonlinear, n_gauss=cd.gauss_points, maxiter=cd.max_iterations, ftol=cd.tolerance,
+        progress=progress("outer optimisation (multi-start SQP)"),
+    )  # fmt: skip
+    j = _joint_index(cd.sweep_joint, robot, "codesign.sweep_joint")
+    nl_cost = designs.design_cost(comp, robot, "nonlinear")
+    X_opt = comp.get("optimal", "nonlinear").X
+    sweep = designs.lambda_sweep(nl_cost, X_opt, lambdas=cd.lambda_sweep or [cd.lambda_nonlinear], joint=j)
+    constrained = None
+    if cd.stiffness_constraint is not None:
+        sc_ = cd.stiffness_constraint
+        jc = _joint_index(sc_.joint, robot, "codesign.stiffness_constraint.joint")
+        names = [w.name for w in task.waypoints]
+        points = [q_bar[names.index(n), jc] for n in sc_.at_waypoints]
+        constrained = designs.constrained_spring(nl_cost, X_opt, points, k_min=sc_.k_min, joint=jc)
+    tables = _codesign_tables(comp, robot, sweep, constrained, windows, task)
+    metrics = _codesign_metrics(comp, robot, windows, task, constrained)
+    rows = []
+    if cd.compare_with_table2:
+        from pnsa_cli.trajectory.paper_example import TABLE2
+
+        for r in comp.results:
+            for i in range(robot.n):
+                fitted = (r.trajectory, r.design) == ("initial", "none")
+                rows.append(PaperValue("Schmit 2012, Table 2", f"mean |u{i + 1}|, {r.design} spring, {r.trajectory} trajectory",
+                                       TABLE2[(r.trajectory, r.design)][i], float(r.mean_abs_u[i]), "Nm",
+                                       "fitted (arm masses)" if fitted else "prediction"))
+    tables["reproduction"] = reproduction_table(rows)
+    if cd.compare_with_table2:
+        paper = tables["table2"].frame
+        from pnsa_cli.trajectory.paper_example import TABLE2
+
+        paper["paper_mean_abs_u"] = [TABLE2[(t, d)][i] for t, d, i in zip(paper.trajectory, paper.design, paper.joint - 1, strict=True)]
+        paper["has_paper_value"] = True
+    notes = _codesign_notes(comp, robot, cd, q_min, q_max)
+    return StageOutput(tables=tables, metrics=metrics, notes=notes)
+
+
+def _joint_index(joint: int, robot, field: str) -> int:
+    if not 1 <= joint <= robot.n:
+        raise NumericsError(f"{field}: joint {joint} does not exist (the robot has joints 1..{robot.n})")
+    return joint - 1
+
+
+def _spring_range(cd, robot) -> tuple[np.ndarray, np.ndarray]:
+    if cd.spring_range == "joint_limits":
+        return np.asarray(robot.q_lower, float), np.asarray(robot.q_upper, float)
+    if len(cd.spring_range) != robot.n:
+        raise NumericsError(f"codesign.spring_range: needs {robot.n} pairs, one per joint (got {len(cd.spring_range)})")
+    pairs = np.asarray(cd.spring_range, float)
+    return pairs[:, 0], pairs[:, 1]
+
+
+def _codesign_tables(comp, robot, sweep, constrained, windows, task) -> dict[str, Table]:
+    traj, springs, nodes, table2 = [], [], [], []
+    for r in comp.results:
+        n_s = r.t.size
+        for i in range(robot.n):
+            traj.append(pd.DataFrame({
+                "design": r.design, "trajectory": r.trajectory, "t": r.t, "joint": i + 1, "q": r.q[:, i], "qd": r.qd[:, i],
+                "qdd": r.qdd[:, i], "u0": r.u0[:, i], "w": r.w[:, i] if r.w.size else np.zeros(n_s), "u": r.u[:, i],
+            }))  # fmt: skip
+            springs.append(pd.DataFrame({
+                "design": r.design, "trajectory": r.trajectory, "joint": i + 1, "q": r.q_profile[i], "w": r.w_profile[i],
+                "stiffness": r.stiffness_profile[i],
+            }))  # fmt: skip
+            table2.append({"design": r.design, "trajectory": r.trajectory, "joint": i + 1, "mean_abs_u": float(r.mean_abs_u[i]),
+                           "paper_mean_abs_u": np.nan, "has_paper_value": False})
+        X = np.asarray(r.X, float).reshape(robot.n, -1)
+        for i in range(robot.n):
+            nodes.append(pd.DataFrame({"design": r.design, "trajectory": r.trajectory, "vector": "X", "joint": i + 1,
+                                       "index": np.arange(X.shape[1]), "value": X[i]}))
+        Y = np.asarray(r.Y, float).reshape(robot.n, -1) if np.size(r.Y) else np.zeros((robot.n, 0))
+        for i in range(robot.n):
+            nodes.append(pd.DataFrame({"design": r.design, "trajectory": r.trajectory, "vector": "Y", "joint": i + 1,
+                                       "index": np.arange(Y.shape[1]), "value": Y[i]}))
+    lam = pd.concat(
+        [pd.DataFrame({"lambda": l, "q": sweep.q_profile, "w": sweep.w_profile[k], "stiffness": sweep.stiffness_profile[k],
+                       "C11": sweep.C11[k], "curvature": sweep.curvature[k], "joint": sweep.joint + 1})
+         for k, l in enumerate(sweep.lambdas)], ignore_index=True,
+    )  # fmt: skip
+    tables = {
+        "trajectory": Table(pd.concat(traj, ignore_index=True),
+                            {"design": "none|linear|nonlinear", "trajectory": "initial|optimal", "t": "s", "joint": "1", "q": "rad",
+                             "qd": "rad/s", "qdd": "rad/s^2", "u0": "Nm", "w": "Nm", "u": "Nm"},
+                            "joint trajectories and torques: u0 (12) without springs, w the spring torque, u = u0 - w (13)"),
+        "springs": Table(pd.concat(springs, ignore_index=True),
+                         {"design": "none|linear|nonlinear", "trajectory": "initial|optimal", "joint": "1", "q": "rad", "w": "Nm",
+                          "stiffness": "Nm/rad"}, "spring torque profiles w_i(q_i) and stiffness -dw/dq"),
+        "nodes": Table(pd.concat(nodes, ignore_index=True),
+                       {"design": "", "trajectory": "", "vector": "X (32) | Y (25)", "joint": "1", "index": "1",
+                        "value": "rad, rad (v dt) for X; Nm for Y"}, "trajectory nodes X and spring nodes Y of each design"),
+        "table2": Table(pd.DataFrame(table2), {"design": "", "trajectory": "", "joint": "1", "mean_abs_u": "Nm", "paper_mean_abs_u": "Nm",
+                                               "has_paper_value": "bool"}, "Table 2: mean |u_i| per design, beside the paper's"),
+        "lambda_sweep": Table(lam, {"lambda": "s rad^4", "q": "rad", "w": "Nm", "stiffness": "Nm/rad", "C11": "N^2 m^2 s",
+                                    "curvature": "N^2 m^2 rad^-4", "joint": "1"}, "Fig. 6: the first spring for several lambda"),
+    }
+    if constrained is not None:
+        c = constrained
+        tables["constrained_spring"] = Table(
+            pd.DataFrame({"q": c.q_profile, "w": c.w_profile, "stiffness": c.stiffness_profile, "w_unconstrained": c.w_unconstrained}),
+            {"q": "rad", "w": "Nm", "stiffness": "Nm/rad", "w_unconstrained": "Nm"}, "Fig. 7: spring with stiffness lower bounds")
+        tables["stiffness_points"] = Table(
+            pd.DataFrame({"q": c.points, "k_min": c.k_min, "stiffness": c.stiffness_at_points,
+                          "stiffness_unconstrained": c.unconstrained_stiffness_at_points, "active": c.active,
+                          "w": np.interp(c.points, c.q_profile, c.w_profile)}),
+            {"q": "rad", "k_min": "Nm/rad", "stiffness": "Nm/rad", "stiffness_unconstrained": "Nm/rad", "active": "bool", "w": "Nm"},
+            "Fig. 7: the constrained points, active or not")
+    waypoints = pd.DataFrame([{"name": w.name, "t1": w.t[0], "t2": w.t[1], "x": w.position[0], "y": w.position[1], "z": w.position[2]}
+                              for w in task.waypoints])
+    tables["waypoints"] = Table(waypoints, {"name": "", "t1": "s", "t2": "s", "x": "m", "y": "m", "z": "m"}, "Table 1: stop windows")
+    paths = []
+    for r in comp.results:
+        xyz = robot.forward_kinematics(r.q)
+        paths.append(pd.DataFrame({"design": r.design, "trajectory": r.trajectory, "t": r.t, "x": xyz[:, 0], "y": xyz[:, 1], "z": xyz[:, 2]}))
+    tables["path"] = Table(pd.concat(paths, ignore_index=True), {"design": "", "trajectory": "", "t": "s", "x": "m", "y": "m", "z": "m"},
+                           "end-effector path (Fig. 4)")
+    return tables
+
+
+def _stop_violation(r, robot, windows) -> float:
+    worst = 0.0
+    for w in windows:
+        inside = (r.t >= w.t1 - 1e-12) & (r.t <= w.t2 + 1e-12)
+        if not inside.any():
+            continue
+        target = robot.forward_kinematics(w.q_bar[None, :])[0]
+        xyz = robot.forward_kinematics(r.q[inside])
+        worst = max(worst, float(np.max(np.linalg.norm(xyz - target, axis=1))))
+    return worst
+
+
+def _codesign_metrics(comp, robot, windows, task, constrained) -> list[Metric]:
+    metrics = []
+    for r in comp.results:
+        metrics.append(Metric(f"cost_{r.design}_{r.trajectory}", r.C11, "N^2 m^2 s", "C of (11), without the penalty"))
+        for i in range(robot.n):
+            metrics.append(Metric(f"mean_abs_u{i + 1}_{r.design}_{r.trajectory}", float(r.mean_abs_u[i]), "Nm", "(1/T) int |u_i| dt"))
+        if r.trajectory == "optimal":
+            metrics.append(Metric(f"multistart_spread_{r.design}", r.spread, "N^2 m^2 s", "max - min final cost over the starts"))
+            metrics.append(Metric(f"converged_{r.design}", float(r.converged), "bool", "SQP reported success"))
+    metrics.append(Metric("max_stop_violation", max(_stop_violation(r, robot, windows) for r in comp.results), "m",
+                          "largest end-effector distance from a waypoint inside its window"))
+    metrics.append(Metric("saving_nonlinear_optimal", 1 - comp.get("optimal", "nonlinear").C11 / comp.get("initial", "none").C11, "1",
+                          "relative cost saving of the co-designed nonlinear spring"))
+    if constrained is not None:
+        metrics.append(Metric("active_stiffness_constraints", float(np.sum(constrained.active)), "1", "Fig. 7: active bounds"))
+        metrics.append(Metric("constrained_min_stiffness_margin", float(np.min(constrained.stiffness_at_points - constrained.k_min)), "Nm/rad",
+                              "smallest stiffness minus bound at the points (>= 0)"))
+    return metrics
+
+
+def _codesign_notes(comp, robot, cd, q_min, q_max) -> list[str]:
+    rng = ", ".join(f"[{a:.3g}, {b:.3g}]" for a, b in zip(q_min, q_max, strict=True))
+    src = "the URDF joint limits" if cd.spring_range == "joint_limits" else "the spec"
+    best = comp.get("optimal", "nonlinear")
+    return [
+        f"Spring ranges from {src}: {rng} rad; the same ranges bound the trajectory, so C*(X) stays smooth (fixed spring nodes).",
+        f"N_t = {cd.time_intervals}, N = {cd.spring_intervals}, lambda = {cd.lambda_nonlinear:g} s rad^4; the linear design is the exact "
+        "lambda -> infinity limit (affine least squares).",
+        f"Co-designed nonlinear springs: C = {best.C11:.4g} N^2 m^2 s against {comp.get('initial', 'none').C11:.4g} without springs on the "
+        f"initial trajectory; multi-start spread {best.spread:.3g}.",
+    ]
+
+
+# ----------------------------------------------------------------------------------------------
+# Noncircular cable spools (Schmit & Okada 2012, Sec. 6)
+
+
+def spring_nodes(codesign_output: StageOutput, design: str, trajectory: str, joint: int):
+    """(Y_i, q_min, q_max, N) of one co-designed spring, from the nodes and springs tables."""
+    nodes = codesign_output.tables["nodes"].frame
+    sel = nodes[(nodes.design == design) & (nodes.trajectory == trajectory) & (nodes.vector == "Y") & (nodes.joint == joint)]
+    y = sel.sort_values("index")["value"].to_numpy()
+    prof = codesign_output.tables["springs"].frame
+    prof = prof[(prof.design == design) & (prof.trajectory == trajectory) & (prof.joint == joint)]
+    return y, float(prof.q.min()), float(prof.q.max()), y.size // 2 - 1
+
+
+def spool(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
+    """Both spools of every joint's antagonistic pair, their forward check and CAD outlines."""
+    from pnsa_cli.spool import cad
+    from pnsa_cli.spool.pair import check_pair, shift_constant, synthesize_pair
+    from pnsa_cli.spool.synthesis import spring_for_max_radius
+    from pnsa_cli.springs.hermite import hermite_interpolate
+
+    sp, up = spec.spool, inputs["codesign"]
+    robot = codesign_robot(spec)
+    if len(sp.joints) != robot.n:
+        raise NumericsError(f"spool.joints: needs {robot.n} entries, one per joint (got {len(sp.joints)})")
+    traj = up.tables["trajectory"].frame
+    traj = traj[(traj.design == sp.design) & (traj.trajectory == sp.trajectory)]
+    profiles, validation, metrics, files, notes = [], [], [], {}, []
+    tick = progress("spools")
+    for i, (name, settings) in enumerate(zip(robot.joint_names, sp.joints, strict=True)):
+        y, spring_lo, spring_hi, n_int = spring_nodes(up, sp.design, sp.trajectory, i + 1)
+        q_lo, q_hi = spring_lo, spring_hi
+        if sp.range == "trajectory":
+            visited = traj[traj.joint == i + 1].q
+            q_lo, q_hi = max(q_lo, float(visited.min()) - sp.range_margin), min(q_hi, float(visited.max()) + sp.range_margin)
+        w_of = lambda q, y=y, a=spring_lo, b=spring_hi, n=n_int: hermite_interpolate(y, q, a, b, n)  # noqa: E731
+        q = np.linspace(q_lo, q_hi, sp.points)
+        w = w_of(q)
+        n = settings.reduction_ratio
+        c = shift_constant(w, margin=settings.shift_margin)
+        spring = spring_for_max_radius(n * q, (c - w) / n, settings.anchor_distance, settings.max_radius, joint=name,
+                                       x_0=settings.pre_extension, gear=n, n_points=sp.outline_points)
+        pair = synthesize_pair(q, w, spring, n=n, joint=name, c=c, n_points=sp.outline_points)
+        q_check = np.linspace(q_lo, q_hi, sp.check_points)
+        check = check_pair(pair, q_check, w_of(q_check))
+        peak = float(np.max(np.abs(check.w_target)))
+        for label, s in (("variable", pair.spool1), ("constant", pair.spool2)):
+            profiles.append(pd.DataFrame({"joint": name, "spool": label, "phi": s.phi, "radius": s.radius, "x": s.x, "y": s.y,
+                                          "elongation": s.elongation, "force": s.force}))
+            files[f"{name}_{label}.dxf"] = cad.dxf_text(cad.spool_dxf(s.outline_x, s.outline_y, units="mm")).encode()
+            files[f"{name}_{label}.svg"] = cad.spool_svg(s.outline_x, s.outline_y, units="mm").encode()
+        validation.append(pd.DataFrame({"joint": name, "q": check.q, "target_torque": check.w_target, "realised_torque": check.w_realised,
+                                        "energy_torque": check.w_energy}))
+        radii = np.concatenate([np.hypot(s.outline_x, s.outline_y) for s in (pair.spool1, pair.spool2)])
+        metrics += [
+            Metric(f"max_radius_{name}", float(radii.max()), "m", "largest radius of the pair's outlines"),
+            Metric(f"min_radius_{name}", float(np.min([pair.spool1.radius.min(), pair.spool2.radius.min()])), "m", "smallest contact radius"),
+            Metric(f"torque_error_max_{name}", check.max_rel_error, "1", "max |realised - target| / peak |target| (forward model)"),
+            Metric(f"torque_error_rms_{name}", check.rms_rel_error, "1", "RMS error relative to the peak"),
+            Metric(f"spring_elongation_max_{name}", float(max(pair.spool1.elongation.max(), pair.spool2.elongation.max())), "m",
+                   "largest extension of the linear spring beyond its pre-extension"),
+            Metric(f"spring_stiffness_{name}", spring.k_s, "N/m", "linear spring chosen for the target size"),
+            Metric(f"shift_{name}", c, "Nm", "constant torque of the counter spool (S13)"),
+        ]
+        notes.append(f"{name}: q in [{q_lo:.3f}, {q_hi:.3f}] rad, n = {n:g}, k_s = {spring.k_s:.4g} N/m, pre-extension "
+                     f"{settings.pre_extension * 1e3:.0f} mm; radius {radii.min() * 1e3:.1f}-{radii.max() * 1e3:.1f} mm; forward torque "
+                     f"error {100 * check.max_rel_error:.3g} % of the {peak:.3g} Nm peak.")
+        tick(i + 1, robot.n)
+    tables = {
+        "profiles": Table(pd.concat(profiles, ignore_index=True),
+                          {"joint": "", "spool": "variable|constant", "phi": "rad", "radius": "m", "x": "m", "y": "m", "elongation": "m",
+                           "force": "N"}, "spool contact curves: polar angle, radius, body-frame point, spring extension and force"),
+        "validation": Table(pd.concat(validation, ignore_index=True),
+                            {"joint": "", "q": "rad", "target_torque": "Nm", "realised_torque": "Nm", "energy_torque": "Nm"},
+                            "forward check: the pair's torque from the cable geometry against the designed spring"),
+    }
+    return StageOutput(tables=tables, metrics=metrics, notes=notes, files=files)

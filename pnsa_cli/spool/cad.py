@@ -7,6 +7,8 @@ a file; the project's store module saves ``doc`` (``doc.saveas``) or the SVG tex
 
 from __future__ import annotations
 
+import io
+
 import ezdxf
 import numpy as np
 from ezdxf.document import Drawing
@@ -60,6 +62,13 @@ def spool_dxf(x: np.ndarray, y: np.ndarray, *, units: str = "mm") -> Drawing:
     msp.add_line((-a, 0.0), (a, 0.0), dxfattribs={"layer": CENTER_LAYER})
     msp.add_line((0.0, -a), (0.0, a), dxfattribs={"layer": CENTER_LAYER})
     return doc
+
+
+def dxf_text(doc: Drawing) -> str:
+    """The DXF document serialised in memory (the store writes it to disk)."""
+    buf = io.StringIO()
+    doc.write(buf)
+    return buf.getvalue()
 
 
 def outline_from_dxf(doc: Drawing) -> tuple[np.ndarray, np.ndarray]:

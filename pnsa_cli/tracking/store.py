@@ -29,6 +29,8 @@ import yaml
 from pnsa_cli.errors import SpecError, StoreError
 
 MAX_SPEC_BYTES = 1_000_000
+_UMASK = os.umask(0)
+os.umask(_UMASK)  # read once: mkstemp makes 0600 files, run files should follow the user's umask
 MAX_SPEC_NODES = 100_000  # expanded YAML nodes; a real spec has a few hundred
 
 
@@ -67,6 +69,7 @@ class StageOutput:
     tables: dict[str, Table] = field(default_factory=dict)
     metrics: list[Metric] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    files: dict[str, bytes] = field(default_factory=dict)  # e.g. CAD exports, written beside the tables
 
     def metric(self, name: str) -> float:
         for m in self.metrics:
@@ -173,6 +176,27 @@ def read_spec_file(path: str | Path) -> dict[str, Any]:
     return data
 
 
+def attach_referenced_files(data: dict[str, Any], base_dir: Path) -> dict[str, Any]:
+    """Read the files a spec names (today: robot.urdf) into the data, so stages never touch disk.
+
+    The contents become part of the resolved spec, hence of the cache key and of the run's spec.yaml.
+    """
+    robot = data.get("robot")
+    if isinstance(robot, dict) and isinstance(robot.get("urdf"), str) and robot.get("urdf_xml") is None:
+        path = Path(robot["urdf"])
+        path = path if path.is_absolute() else base_dir / path
+        if not path.is_file():
+            raise SpecError([("robot.urdf", f"no such file: {path}")])
+        if path.stat().st_size > 5_000_000:
+            raise SpecError([("robot.urdf", f"{path} is larger than 5 MB")])
+        try:
+            robot = {**robot, "urdf_xml": path.read_text(encoding="utf-8")}
+        except (OSError, UnicodeDecodeError) as exc:
+            raise SpecError([("robot.urdf", f"cannot read {path}: {exc}")]) from None
+        data = {**data, "robot": robot}
+    return data
+
+
 def dump_yaml(data: Any) -> str:
     return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
 
@@ -184,6 +208,7 @@ def dump_yaml(data: Any) -> str:
 def _atomic_write_bytes(path: Path, payload: bytes) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    os.fchmod(fd, 0o666 & ~_UMASK)
     try:
         with os.fdopen(fd, "wb") as fh:
             # No fsync: the rename already guarantees that a killed process leaves either the old
@@ -327,13 +352,6 @@ def save_figure(figure: Any, directory: str | Path, name: str) -> list[str]:
     return names
 
 
-def save_dxf(document: Any, path: str | Path) -> None:
-    """Write an in-memory ezdxf document atomically."""
-    buf = io.StringIO()
-    document.write(buf)
-    write_text(path, buf.getvalue())
-
-
 # ----------------------------------------------------------------------------------------------
 # Stage folders (cache entries and run stage folders share one layout)
 
@@ -389,21 +407,26 @@ class Cache:
     def has(self, stage: str, key: str) -> bool:
         return (self.path(stage, key) / "stage.json").is_file()
 
-    def save(
-        self, stage: str, key: str, output: StageOutput, figures: dict[str, Any], files: dict[str, bytes] | None = None
-    ) -> None:
+    def save(self, stage: str, key: str, output: StageOutput, figures: dict[str, Any], replace: bool = False) -> None:
+        """Store a complete entry. An existing entry is kept (equal by construction) unless `replace`
+        (--force), which swaps the new one in so that a damaged entry can be repaired."""
         final = self.path(stage, key)
         final.parent.mkdir(parents=True, exist_ok=True)
         tmp = final.parent / f".tmp-{key}-{uuid.uuid4().hex[:8]}"
         try:
-            save_stage_folder(tmp, output, figures, files, stage=stage)
+            save_stage_folder(tmp, output, figures, output.files, stage=stage)
             try:
                 os.rename(tmp, final)
             except OSError:
-                # Another process stored the same key first; both are equal by construction.
-                if not self.has(stage, key):
+                if not final.exists():
                     raise
-                shutil.rmtree(tmp, ignore_errors=True)
+                if replace:
+                    trash = final.parent / f".old-{key}-{uuid.uuid4().hex[:8]}"
+                    os.rename(final, trash)
+                    os.rename(tmp, final)
+                    shutil.rmtree(trash, ignore_errors=True)
+                else:  # another process stored the same key first
+                    shutil.rmtree(tmp, ignore_errors=True)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise

@@ -40,6 +40,15 @@ TABLE1 = (
 TABLE1_T = 20.0
 #: Table 2, first row, no spring: mean |u_i| [N m] on the initial trajectory
 TABLE2_NO_SPRING_INITIAL = (0.139, 5.16, 1.58)
+#: Table 2 in full: (trajectory, design) -> mean |u_i| [N m] (tests/reference/schmit2012_table2.csv holds the same)
+TABLE2 = {
+    ("initial", "none"): (0.139, 5.16, 1.58),
+    ("initial", "linear"): (0.159, 0.647, 0.642),
+    ("initial", "nonlinear"): (0.153, 0.254, 0.467),
+    ("optimal", "none"): (0.0152, 2.12, 0.748),
+    ("optimal", "linear"): (0.127, 0.316, 0.271),
+    ("optimal", "nonlinear"): (0.0907, 0.102, 0.109),
+}
 
 DEFAULT_ARM = ArmParameters(
     l1=0.5,

@@ -183,6 +183,7 @@ def _code_hash_in(package_root) -> str:
     proc = subprocess.run(
         [sys.executable, "-c", code],
         env={"PYTHONPATH": str(package_root), "PATH": "/usr/bin:/bin"},
+        cwd=package_root,  # `python -c` puts the working directory first on sys.path
         capture_output=True,
         text=True,
         timeout=120,
@@ -191,12 +192,6 @@ def _code_hash_in(package_root) -> str:
     return proc.stdout.strip()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="graph.py code_hash hashes only inspect.getsource(stage.run) and (stage.figures), not the helpers they "
-    "call (stages._analytic_metrics/_analytic_tables/..., figures._figure): editing a helper reuses stale "
-    "cache entries",
-)
 def test_code_hash_covers_the_helpers_a_stage_calls(tmp_path):
     """Copy the package, change one metric's description in stages._analytic_metrics (which changes the
     stage's output), and compare code_hash('analytic') of the two copies in fresh interpreters."""

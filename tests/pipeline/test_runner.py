@@ -282,12 +282,6 @@ def test_keyboard_interrupt_in_a_stage_publishes_a_failed_run(tmp_path, monkeypa
     assert not list(out.glob(".tmp-*"))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="cli.py main(): typer 0.29 (typer/core.py:346) turns KeyboardInterrupt into Exit(130), which app() returns "
-    "with standalone_mode=False, so main exits 130 silently; its `except KeyboardInterrupt` 'interrupted' "
-    "branch never runs",
-)
 def test_keyboard_interrupt_exits_130_saying_interrupted(tmp_path, monkeypatch):
     _patch_analytic(monkeypatch, run=_interrupted)
     r = run_main("run", SMALL_SPEC, "--out", tmp_path / "runs", "-q")
@@ -295,11 +289,6 @@ def test_keyboard_interrupt_exits_130_saying_interrupted(tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="store.py Cache.save: when an entry for the key exists, os.rename fails and the fresh result is thrown "
-    "away, so `--force` recomputes but then copies the existing (here corrupt) entry into the run and fails",
-)
 def test_force_repairs_a_corrupt_cache_entry(tmp_path, paper_runs):
     out = tmp_path / "runs"
     out.mkdir()

@@ -67,11 +67,6 @@ def test_diff_shows_exactly_the_metrics_that_moved(paper_runs, expected):
     assert payload["a"] == paper_runs.base.name and payload["b"] == paper_runs.kc.name
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="cli.py diff --format json uses DataFrame.to_json, whose default double_precision=10 rounds every value "
-    "(and abs_diff/rel_diff) to 10 decimal places: 2.574175928e-07 -> 2.574e-07, and |x| < 5e-11 -> 0",
-)
 def test_diff_json_keeps_full_float_precision(paper_runs, expected):
     a, b, _ = expected
     _, payload = diff_json(paper_runs)

@@ -139,12 +139,6 @@ def test_every_parquet_column_has_a_unit_and_the_run_id(run_dir):
             assert meta[b"pnsa.stage"].decode() == path.parent.name
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="stages.py _target_table: with no calibration targets the name/met/source columns are built from empty "
-    "lists, so pandas types them float64 and calibration/targets.parquet stores target, met, source as unitless "
-    "doubles",
-)
 def test_numeric_columns_have_a_nonempty_unit(paper_runs):
     offenders = []
     for path in sorted(paper_runs.base.rglob("*.parquet")):
@@ -252,11 +246,6 @@ def test_concurrent_saves_of_one_key_leave_one_complete_entry(tmp_path):
     assert sorted(loaded.tables) == [f"t{i}" for i in range(5)] and loaded.metric("m") == 2.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="store.py _atomic_write_bytes: tempfile.mkstemp creates files 0600 and os.replace keeps that, so every "
-    "run file (report.html, manifest.json, tables) is private to its owner instead of following the umask",
-)
 def test_run_files_follow_the_umask(paper_runs):
     import os
     import stat
