@@ -1,7 +1,7 @@
 """Negative-stiffness mechanism: eccentric circular cam on the output shaft pressing a spring-loaded roller.
 
 Braun, Chalvet & Dahiya 2018, Section IV-B, (24)-(27). Reading established here (see
-docs/paper-notes/mechanism.md, "Cam"):
+docs/paper-notes.md (exact mechanism models), "Cam"):
 
 * (24) rho = R/8 [5 cos(theta - q) + sqrt(64 - 25 sin^2(theta - q))] is the polar equation of a circle
   of radius R whose centre sits at distance d = 5R/8 from the rotation axis, in the direction theta = q
@@ -156,7 +156,7 @@ def k_II3_energy(c: CamParams) -> float:
 
     k_II3 = -5 k_c R^2 (13 + 8 rho)[512 (1+rho)^3 + 2240 (1+rho)^2 + 600 (1+rho) - 375] / (196608 (1+rho)^3),
     rho = r/R; from the Taylor series of c(q) = d cos q + sqrt((R+r)^2 - d^2 sin^2 q) (derivation in
-    docs/paper-notes/mechanism.md). The printed (26) equals this minus k_II1 (d / (R + r))^2.
+    docs/paper-notes.md (exact mechanism models)). The printed (26) equals this minus k_II1 (d / (R + r))^2.
     """
     rho = c.r / c.R
     u = 1.0 + rho

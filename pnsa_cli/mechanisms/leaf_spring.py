@@ -1,7 +1,7 @@
 """Positive-stiffness mechanism: variable-length leaf spring (elastica) driven by the output link OA-AB.
 
 Braun, Chalvet & Dahiya 2018, Section IV-A, (17)-(21). Reading established here (see
-docs/paper-notes/mechanism.md, "Leaf spring"):
+docs/paper-notes.md (exact mechanism models), "Leaf spring"):
 
 * The leaf leaves the slider sleeve (frictionless, at the beam origin, tangent along +x) and is
   clamped to the rigid connector at B, whose continuation B->A of length e is tangent to the leaf at B.

@@ -11,7 +11,7 @@ shifted up by a constant c and realised by spool 1, while spool 2 realises the c
   (S12) spool 2: phi_2 = -n q, tau_2 = c / n,  so d(E_1 + E_2)/dq = n tau_1 - n tau_2 = -w
   (S13) c = max(0, max w) + SPOOL_PAIR_SHIFT_MARGIN * max |w|
 
-(tau = dE/dphi is each spool's restoring torque, as in ``synthesis``.) See docs/paper-notes/spool.md
+(tau = dE/dphi is each spool's restoring torque, as in ``synthesis``.) See docs/paper-notes.md (cable spools)
 for why this differs in sign from a literal "spool torque = w/n".
 """
 

@@ -2,7 +2,7 @@
 
 Schmit & Okada 2012, Section 6 (the mechanism of their ref. [36]); the paper gives no synthesis
 equations, so the derivation is ours: (S1)-(S10) here, the pair (S11)-(S13) in ``pair.py``, all
-written out in ``docs/paper-notes/spool.md``.
+written out in ``docs/paper-notes.md (cable spools)``.
 
 Mechanism (the "top-tangent" winding used everywhere in this package):
   * the spool turns about O by phi (counter-clockwise positive); its body frame coincides with the

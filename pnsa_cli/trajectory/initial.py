@@ -1,7 +1,7 @@
 """The "initial trajectory" of Schmit & Okada 2012 (Fig. 3, Table 2 first row), as a node vector X.
 
 The paper does not print the initial trajectory; Fig. 3 only shows it.  Reading used here (stated in
-docs/paper-notes/schmit-robot-trajectory.md): the joints rest at the IK solution q̄ of each waypoint
+docs/paper-notes.md (robot, trajectory)): the joints rest at the IK solution q̄ of each waypoint
 during its window (Table 1), and between the end t_a of one window and the start t_b of the next move
 along the joint-space cubic with zero end velocities,
 

@@ -47,7 +47,7 @@ def test_sea_closed_loop_stiffness_matches_printed_ka():
 def test_sea_implied_equilibrium_against_matrix_exponential():
     # Independent computation of the same linear system [q, q', q_m, q_m', S, S'] by expm: the printed
     # q*(t) = q_d - (1 + alpha t) e^{-alpha t} q_d is NOT the SEA's implied equilibrium; the measured
-    # deviation (docs/paper-notes/dynamics.md) is reproduced here.
+    # deviation (docs/paper-notes.md (actuator dynamics)) is reproduced here.
     a, b, k0, kd, qd = 5.0, 2.0, 10.0, 15.0, 0.3
     r = sea_step(SEAParams(a, b, k0), q_d=qd, k_d=kd, t_end=3.0, n=61)
     g = 1.0 - kd / k0
