@@ -28,7 +28,14 @@ MECH_SPEC = HERE / "specs" / "mech.yaml"  # + a small exact mechanism: ~10-15 s 
 ALL_SPEC = HERE / "specs" / "all.yaml"  # + dynamics: every stage but the slow calibration fit
 
 # Boolean columns that say "this row's numbers are (not) trustworthy/available"; False flags the row.
-VALIDITY_FLAGS = ("converged", "available", "motor_force_modelled", "has_nontrivial", "stiffness_valid", "equilibrium_found")
+VALIDITY_FLAGS = (
+    "converged",
+    "available",
+    "motor_force_modelled",
+    "has_nontrivial",
+    "stiffness_valid",
+    "equilibrium_found",
+)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -72,7 +79,9 @@ def _table_problems(folder: Path, info: dict, where: str) -> list[str]:
             problems.append(f"{where}: table {name} unreadable ({exc})")
             continue
         if hashes.get(name) != store.table_hash(table):
-            problems.append(f"{where}: table {name} content hash {store.table_hash(table)} != recorded {hashes.get(name)}")
+            problems.append(
+                f"{where}: table {name} content hash {store.table_hash(table)} != recorded {hashes.get(name)}"
+            )
     return problems
 
 

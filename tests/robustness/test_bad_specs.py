@@ -27,15 +27,31 @@ _NESTED_VALIDATOR_PATH = (
     "'{got}' instead of starting with the full field path '{want}'"
 )
 KNOWN_BUGS = {
-    "codesign-overlapping-windows": _NESTED_VALIDATOR_PATH.format(got="task: waypoints.1.t: ...", want="task.waypoints.1.t"),
-    "codesign-window-after-period": _NESTED_VALIDATOR_PATH.format(got="task: waypoints.4.t: ...", want="task.waypoints.4.t"),
-    "codesign-unordered-window": _NESTED_VALIDATOR_PATH.format(got="task.waypoints.2: t: ...", want="task.waypoints.2.t"),
+    "control-character": "store.py parse_spec_text line 132: `_UniqueKeyLoader(text)` is created outside the try, and "
+    "PyYAML's Reader rejects non-printable characters in its constructor, so a BEL (or ESC, ...) gives 'internal "
+    "error: ReaderError: ...' on two lines with exit 1 instead of one '<file>: unacceptable character' line, exit 2",
+    "complex-key": "store.py _UniqueKeyLoader.construct_mapping: `if key in keys` with a list key (YAML complex key "
+    "'? [a, b]') raises TypeError: unhashable type: 'list' -> 'internal error', exit 1; PyYAML's own check "
+    "('found unhashable key', with line and column) never runs because the duplicate check comes first",
+    "newline-in-key": "spec.py _message (extra_forbidden) and cross_checks (notes): the unknown key is printed raw, so "
+    "a key containing a newline splits the problem over two lines ('leaf' / 'L0: unknown field ...'); the path "
+    "part should be escaped (e.g. repr) to keep one line per problem",
+    "codesign-overlapping-windows": _NESTED_VALIDATOR_PATH.format(
+        got="task: waypoints.1.t: ...", want="task.waypoints.1.t"
+    ),
+    "codesign-window-after-period": _NESTED_VALIDATOR_PATH.format(
+        got="task: waypoints.4.t: ...", want="task.waypoints.4.t"
+    ),
+    "codesign-unordered-window": _NESTED_VALIDATOR_PATH.format(
+        got="task.waypoints.2: t: ...", want="task.waypoints.2.t"
+    ),
     "codesign-spring-range-reversed": _NESTED_VALIDATOR_PATH.format(
         got="codesign: spring_range.0: ...", want="codesign.spring_range.0"
     ),
-    "codesign-unreachable-waypoint": "spec.py relations(): no reachability check of task.waypoints.*.position against the "
-    "robot (the arm reaches ~2.1 m; (5, 5, 5) m is 8.7 m away), so `pnsa validate` says valid (exit 0) and the "
-    "spec only fails inside the codesign stage; it should be exit 2 with a task.waypoints.1.position line",
+    "codesign-unreachable-waypoint": "spec.py relations(): no reachability check of task.waypoints.*.position; "
+    "`pnsa validate` says valid (exit 0) and `pnsa run` fails in the codesign stage with exit 1 ('task.waypoints.1 "
+    "(p2) at (5, 5, 5) m is unreachable: distance 8.382 m from the shoulder is outside the reachable range "
+    "[0, 1.6] m') after creating a failed run folder; the IK check should run at validation: exit 2, nothing written",
 }
 
 # TODO(lead): the codesign/robot/task/spool sections are not merged yet; their cases run as soon as
@@ -134,7 +150,10 @@ def test_fifty_megabyte_file_is_refused_before_reading_it_whole(tmp_path, comman
     assert size > 50_000_000
     out = tmp_path / "runs"
     r = run_main(command, path, *(["--out", out] if command == "run" else []))
-    assert (r.code, r.err_lines) == (2, [f"{path}: spec file is {size} bytes, more than the {store.MAX_SPEC_BYTES} allowed"])
+    assert (r.code, r.err_lines) == (
+        2,
+        [f"{path}: spec file is {size} bytes, more than the {store.MAX_SPEC_BYTES} allowed"],
+    )
     assert "Traceback" not in r.stderr and not out.exists()
 
 

@@ -1,0 +1,3 @@
+name: a
+? [actuator, leaf]
+: 1

@@ -1,0 +1,2 @@
+name: a
+"leaf\nL0": 1
