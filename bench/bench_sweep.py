@@ -51,7 +51,36 @@ def timed(prepared, out: Path, executor) -> tuple[float, float, object]:
     return t1 - t0, t2 - t1, result
 
 
+def _burn(n: int) -> int:
+    total = 0
+    for i in range(n):
+        total += i
+    return total
+
+
+def cpu_parallelism(n: int = 5_000_000, jobs: int = 4) -> float:
+    """Speedup of a pure-Python CPU loop on 2 forked processes: what the machine gives right now.
+
+    On an idle 2-core machine this is ~2; on a shared one it says how much of the second core the
+    sweep could have had, so a missed sweep target can be told apart from a slow executor.
+    """
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    t0 = time.perf_counter()
+    for _ in range(jobs):
+        _burn(n)
+    serial = time.perf_counter() - t0
+    with cf.ProcessPoolExecutor(2, mp_context=mp.get_context("fork")) as pool:
+        pool.submit(_burn, 1).result()
+        t0 = time.perf_counter()
+        list(pool.map(_burn, [n] * jobs))
+        parallel = time.perf_counter() - t0
+    return serial / parallel
+
+
 def main() -> None:
+    probe_before = cpu_parallelism()
     scaling = sweep(SCALING_GRID)
     with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
         _, serial, r1 = timed(scaling, Path(a), InProcessExecutor())
@@ -60,6 +89,7 @@ def main() -> None:
         if r.counts.done != 8 or r.counts.cached != 0:
             raise RuntimeError(f"benchmark sweep did not compute 8 points: {r.counts}")
     speedup = serial / (pool_start + parallel)
+    probe_after = cpu_parallelism()
 
     overhead = sweep(OVERHEAD_GRID)
     with tempfile.TemporaryDirectory() as tmp:
@@ -68,9 +98,9 @@ def main() -> None:
             run_sweep(overhead, out, ex, figures=False)
         _, pool_hits, rp = timed(overhead, out, ProcessPoolExecutor(2))
         dask_start, dask_hits, rd = timed(overhead, out, DaskExecutor(workers=2, processes=True))
-    for r in (rp, rd):
-        if r.counts.cached != 16:
-            raise RuntimeError(f"overhead sweep was not all cache hits: {r.counts}")
+    for kind, r in (("pool", rp), ("dask", rd)):
+        if r.counts.cached != 16:  # e.g. pnsa sources edited while the benchmark ran (new code hash)
+            raise RuntimeError(f"overhead sweep on the {kind} was not all cache hits: {r.counts}")
     n = 16
     result = {
         "spec": str(SPEC.relative_to(ROOT)),
@@ -85,6 +115,10 @@ def main() -> None:
             "speedup": round(speedup, 3),
             "target_speedup": TARGET_SPEEDUP,
             "meets_target": speedup >= TARGET_SPEEDUP,
+            "cpu_parallelism_before": round(probe_before, 3),
+            "cpu_parallelism_after": round(probe_after, 3),
+            "note": "cpu_parallelism: speedup of a pure-Python loop on 2 processes just before/after; "
+            "~2 on an idle 2-core machine, lower when other work shares the cores",
         },
         "executor_overhead": {
             "grid": OVERHEAD_GRID,
@@ -103,7 +137,8 @@ def main() -> None:
     s, o = result["scaling"], result["executor_overhead"]
     print(
         f"8-point sweep: 1 worker {s['serial_s']:.2f} s, 2 workers {s['pool_2_workers_s'] + s['pool_start_s']:.2f} s, "
-        f"speedup {s['speedup']:.2f}x (target >= {TARGET_SPEEDUP}x); "
+        f"speedup {s['speedup']:.2f}x (target >= {TARGET_SPEEDUP}x; the machine gave a CPU loop "
+        f"{s['cpu_parallelism_before']:.2f}x / {s['cpu_parallelism_after']:.2f}x before / after); "
         f"per cached point: pool {o['pool_per_point_s'] * 1e3:.0f} ms, Dask {o['dask_per_point_s'] * 1e3:.0f} ms "
         f"(cluster start {o['dask_cluster_start_s']:.1f} s) -> {path.relative_to(ROOT)}"
     )
