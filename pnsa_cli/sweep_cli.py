@@ -123,7 +123,8 @@ def register(app: typer.Typer, load_spec: Callable[..., Any] | None = None) -> N
         ] = None,
         best: Annotated[str | None, typer.Option(help="Select a design: metric=min or metric=max")] = None,
         where: Annotated[
-            list[str] | None, typer.Option(help="Constraint for --best: 'name op number [and ...]' (repeatable)")
+            list[str] | None,
+            typer.Option(help="Constraint for --best: 'name op number and name op number ...' (repeatable)"),
         ] = None,
         metric: Annotated[
             list[str] | None, typer.Option("--metric", help="Plot only these metrics (repeatable)")
@@ -239,7 +240,7 @@ def register(app: typer.Typer, load_spec: Callable[..., Any] | None = None) -> N
                 str(info.get("failed", "")),
                 str(info.get("cached", "")),
                 ", ".join(info.get("paths", [])),
-                str(info.get("started", "")),
+                str(info.get("started", ""))[:19],
                 f"{info.get('seconds') or 0:.2f}",
                 best_text,
             )
