@@ -108,7 +108,7 @@ def test_sweep_folder_contents(pnsa20):
     ]
     assert info["attempts"][0]["executor"] == {"kind": "in-process", "workers": 1}
     table = store.read_table(d / "sweep.parquet")
-    pd.testing.assert_frame_equal(table.frame, result.table, check_dtype=False)  # parquet reads text as str
+    pd.testing.assert_frame_equal(table.frame, result.table, check_dtype=False, check_exact=True)  # text as str
     assert table.units["actuator.cam.k_c"] == "N/m" and table.units["actuator.a"] == "m"
     assert table.units["k_II1"] == "Nm/rad" and table.units["seconds"] == "s"
     assert store.table_metadata(d / "sweep.parquet")["pnsa.sweep_id"] == d.name
@@ -120,7 +120,7 @@ def test_process_pool_gives_the_same_results(tmp_path, pnsa20):
         result = run_sweep(points(K_C, ARM), out, ex, figures=False)
     assert result.counts.done == 20 and result.counts.cached == 0  # a fresh cache: all computed in workers
     ref = pnsa20[1].table
-    pd.testing.assert_frame_equal(result.table[METRICS], ref[METRICS])
+    pd.testing.assert_frame_equal(result.table[METRICS], ref[METRICS], check_exact=True)
     assert json.loads((result.sweep_dir / "sweep.json").read_text())["attempts"][0]["executor"]["workers"] == 2
     assert not list(out.glob(".tmp-*"))
 
@@ -134,7 +134,7 @@ def test_dask_local_cluster_gives_the_same_results(tmp_path, pnsa20):
     assert result.status == "complete" and result.counts.done == 6
     ref = pnsa20[1].table.set_index(["actuator.cam.k_c", "actuator.a"])
     got = result.table.set_index(["actuator.cam.k_c", "actuator.a"])
-    pd.testing.assert_frame_equal(got[METRICS], ref.loc[got.index, METRICS])
+    pd.testing.assert_frame_equal(got[METRICS], ref.loc[got.index, METRICS], check_exact=True)
     assert json.loads((result.sweep_dir / "sweep.json").read_text())["attempts"][0]["executor"]["kind"] == "dask"
 
 
