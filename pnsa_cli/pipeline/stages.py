@@ -143,8 +143,9 @@ def calibration(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOu
             "parameters": _parameter_table(rows),
             "targets": _target_table(list(result.targets), sources, setup.tolerance),
             "reproduction": reproduction_table(
-                [PaperValue(f"Braun 2018, {sources[t.name] or t.name}", f"calibration target {t.name}", t.wanted, t.achieved, "",
-                            f"{setup.model} model with fitted {', '.join(result.values)}") for t in result.targets]
+                [PaperValue(f"Braun 2018, {sources[t.name] or t.name}", f"calibration target {t.name}", t.wanted, t.achieved,
+                            TARGET_UNITS[t.name], f"fitted: {setup.model} model, {', '.join(result.values)} calibrated to it")
+                 for t in result.targets]
             ),
         },
         metrics=metrics,
