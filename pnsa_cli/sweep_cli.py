@@ -69,6 +69,7 @@ def _definition(
         spec_source=str(spec),
         objective=objective,
         constraints=constraints,
+        spec_dir=str(spec.parent),
     )
 
 

@@ -1,6 +1,7 @@
 """A design sweep: one spec run at every point of a grid, recorded in a sweep folder.
 
-`prepare` builds every point's spec data and validates all of them (``apply`` + ``parse``) before
+`prepare` builds every point's spec data (the point's values set, then the files the spec names,
+such as robot.urdf, read in as `pnsa run` does) and validates all of them with ``parse`` before
 anything runs, reporting every problem at once with the point index, in the `pnsa validate` style.
 `run_sweep` runs the points on an executor (each an ordinary run with its own folder, manifest and
 cache use) and keeps the sweep folder ``<out>/sweeps/<UTC time>_<name>_<hash>/`` current:
@@ -50,6 +51,7 @@ class SweepDefinition:
     spec_source: str = ""
     objective: Objective | None = None
     constraints: tuple[Constraint, ...] = ()
+    spec_dir: str = "."  # folder the spec's relative file references (robot.urdf) are read from
 
 
 @dataclass(frozen=True)
@@ -108,7 +110,7 @@ def prepare(definition: SweepDefinition) -> PreparedSweep:
     data, problems = [], {}
     for i, point in enumerate(points):
         try:
-            d = apply_point(definition.base, point)
+            d = store.attach_referenced_files(apply_point(definition.base, point), Path(definition.spec_dir))
             parse(d)
         except SpecError as exc:
             for line in exc.lines():

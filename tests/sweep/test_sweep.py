@@ -264,3 +264,53 @@ def test_pool_workers_run_single_threaded_blas():
         workers = ex._pool.submit(blas_threads).result()
     assert len(workers) == len(parent) >= 1, (parent, workers)
     assert set(workers.values()) == {SWEEP_WORKER_BLAS_THREADS}, workers
+
+
+# ----------------------------------------------------------------------------------------------
+# The arm: a sweep over the curvature weight lambda of the co-design (Schmit 2012, (61), Fig. 6)
+
+SCHMIT_SMALL = SMALL_SPEC.parent / "schmit_small.yaml"
+LAMBDAS = "codesign.lambda_nonlinear=0.2,20"  # s rad^4
+
+
+def arm_points():
+    base = store.read_spec_file(SCHMIT_SMALL)
+    base["stages"] = ["codesign"]  # the co-design alone (no spools): ~3 s a point
+    definition = SweepDefinition(
+        name="arm-lambda",
+        base=base,
+        grid=make_grid([parse_grid_option(LAMBDAS)]),
+        spec_source=str(SCHMIT_SMALL),
+        spec_dir=str(SCHMIT_SMALL.parent),
+    )
+    return prepare(definition)
+
+
+def check_lambda_sweep(t):
+    """lambda reaches only the nonlinear design, and the penalised fit moves toward the linear one.
+
+    At the fixed initial trajectory the spring is a penalised least-squares fit (37)-(45), (61): its
+    torque cost cannot fall as lambda grows, and lambda -> inf is the linear (affine) spring, so
+    cost_nonlinear(0.2) <= cost_nonlinear(20) <= cost_linear. The no-spring and linear columns do not
+    depend on lambda at all (bit-equal).
+    """
+    assert list(t["status"]) == ["complete", "complete"], list(t["error"])
+    assert t["cost_none_initial"][0] == t["cost_none_initial"][1]
+    assert t["cost_linear_initial"][0] == t["cost_linear_initial"][1]
+    nl = t["cost_nonlinear_initial"]
+    assert nl[0] <= nl[1] <= t["cost_linear_initial"][0]
+    assert nl[0] < nl[1]  # the weight really changed between the points
+
+
+@pytest.mark.slow
+def test_arm_lambda_sweep_on_the_pool(tmp_path):
+    with ProcessPoolExecutor(2) as ex:
+        result = run_sweep(arm_points(), tmp_path / "runs", ex, figures=False)
+    check_lambda_sweep(result.table)
+
+
+@pytest.mark.slow
+def test_arm_lambda_sweep_on_a_dask_local_cluster(tmp_path):
+    with DaskExecutor(workers=2, processes=False) as ex:
+        result = run_sweep(arm_points(), tmp_path / "runs", ex, figures=False)
+    check_lambda_sweep(result.table)

@@ -114,13 +114,15 @@ def test_bad_options_exit_2(tmp_path, sweep_cli, args, expected):
 
 
 def test_example_sweep_files_are_valid(sweep_cli):
-    base = REPO / "specs" / "sweeps" / "pnsa-analytic.yaml"
+    pnsa = REPO / "specs" / "sweeps" / "pnsa-analytic.yaml"
+    arm = REPO / "specs" / "paper" / "schmit2012-arm.yaml"
     counts = {}
     for f in sorted((REPO / "specs" / "sweeps").glob("*.yml")):
-        res = sweep_cli("sweep", base, "--sweep-file", f, "--dry-run")
+        extra = ("--set", "stages=[codesign]") if f.name.startswith("arm-") else ()
+        res = sweep_cli("sweep", arm if extra else pnsa, "--sweep-file", f, *extra, "--dry-run")
         assert res.code == 0, (f, res.stderr)
         counts[f.name] = int(res.out_lines[-1].split()[0])
-    assert counts == {"pnsa-cam-arm.yml": 21, "pnsa-leaf-preload.yml": 16}
+    assert counts == {"arm-lambda.yml": 5, "pnsa-cam-arm.yml": 21, "pnsa-leaf-preload.yml": 16}
 
 
 # ----------------------------------------------------------------------------------------------
