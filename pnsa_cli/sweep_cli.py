@@ -82,9 +82,10 @@ def _fmt(value: Any) -> str:
 def register(app: typer.Typer, load_spec: Callable[..., Any] | None = None) -> None:
     """Add `sweep` and `sweeps` to the app (idempotent).
 
-    load_spec is accepted for symmetry with the other commands; a sweep needs the spec's plain data
-    (to set each point's values before validating it), so it reads the file with
-    tracking.store.read_spec_file and validates every point with spec.parse instead.
+    load_spec is accepted for symmetry with the other commands but not called: a sweep needs the
+    spec's plain data to set each point's values before validating it, so it repeats load_spec's
+    steps per point (store.read_spec_file, spec.apply_overrides for --set, the point's values,
+    store.attach_referenced_files, spec.parse). If load_spec gains a step, sweep.prepare needs it too.
     """
     names = {c.name or (c.callback.__name__ if c.callback else "") for c in app.registered_commands}
     if "sweep" in names:
