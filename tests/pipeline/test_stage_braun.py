@@ -68,7 +68,8 @@ DOCUMENTED = {
     # issue 3 names one mechanism/calibration table; the pipeline has a calibration stage with two tables
     ("calibration", "parameters"): {"parameter": None, "value": None, "unit": None, "lower": None, "upper": None},
     ("calibration", "targets"): {"target": None, "wanted": None, "achieved": None},
-    ("dynamics", "step"): {"actuator": None, "t": "s", "q": "rad", "q_m": None, "equilibrium": "rad", "stiffness": None},
+    ("dynamics", "step"): {"actuator": None, "t": "s", "q": "rad", "q_m": None, "equilibrium": "rad",
+                           "stiffness": None},
     ("dynamics", "sea_stability"): {"alpha": None, "beta": None, "k0": None, "case": None, "k_max_computed": None,
                                     "k_max_printed": None},
     ("dynamics", "tasks"): {"task": None, "t": "s", "q_m": None, "q": "rad", "stiffness_estimate": "Nm/rad",
@@ -172,7 +173,8 @@ def test_composite_torque_is_f_I_plus_f_II_row_by_row(run):
     scale = float(np.max(np.abs(comp.torque)))
     # f_a = f_I + f_II (issue 3: "Composite f_a = f_I + f_II"), to floating-point rounding of the sum
     np.testing.assert_allclose(comp.torque, pos.torque + neg.torque, rtol=0, atol=1e-12 * scale)
-    np.testing.assert_allclose(comp.stiffness, pos.stiffness + neg.stiffness, rtol=0, atol=1e-12 * np.max(np.abs(comp.stiffness)))
+    k_scale = float(np.max(np.abs(comp.stiffness)))
+    np.testing.assert_allclose(comp.stiffness, pos.stiffness + neg.stiffness, rtol=0, atol=1e-12 * k_scale)
     # the negative mechanism is the cam alone: the same f_II for every slider position, equal to the cam table
     cam = run.table("mechanism", "cam").sort_values("q")
     for _, block in neg.groupby("q_m"):
@@ -328,7 +330,8 @@ def test_sea_printed_bounds_match_the_eigenvalue_computation(run):
     rel = np.abs(sea.k_max_computed - sea.k_max_printed) / np.abs(sea.k_max_printed)
     assert rel.max() < 1e-9
     assert m["sea_bound_max_rel_error_free"] < 1e-9 and m["sea_bound_max_rel_error_contact"] < 1e-9
-    assert max(m["sea_bound_max_rel_error_free"], m["sea_bound_max_rel_error_contact"]) == pytest.approx(rel.max(), abs=1e-15)
+    worst = max(m["sea_bound_max_rel_error_free"], m["sea_bound_max_rel_error_contact"])
+    assert worst == pytest.approx(rel.max(), abs=1e-15)
     # a stability limit exists at every grid point (positive, finite)
     assert np.all(np.isfinite(sea.k_max_computed)) and np.all(sea.k_max_computed > 0)
 
