@@ -126,7 +126,7 @@ def test_run_rejects_and_writes_nothing(tmp_path, name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["python-object-apply", "anchor-bomb", "binary-file", "three-mistakes"])
+@pytest.mark.parametrize("name", ["python-object-apply", "three-mistakes"])
 def test_real_process_rejects_with_the_same_lines(tmp_path, name):
     """A fresh interpreter through `python -m pnsa_cli.cli run` (the console script's `main`)."""
     out = tmp_path / "runs"

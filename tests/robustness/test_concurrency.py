@@ -36,3 +36,39 @@ def test_four_runs_at_once_share_one_folder_and_one_cache(tmp_path):
     assert cache_problems(cache) == [] and runs_folder_problems(out) == []
     assert len({tuple(sorted(m["tables"].items())) for m in manifests}) == 1
     assert not list(out.glob(".tmp-*")) and not list(cache.glob("*/.tmp-*"))
+
+
+def _output():
+    import pandas as pd
+
+    return store.StageOutput(
+        tables={"t": store.Table(pd.DataFrame({"x": [1.0, 2.0]}), {"x": "m"})}, metrics=[store.Metric("m", 1.0)]
+    )
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="store.py Cache.save(replace=True) (--force): between os.rename(final, trash) and os.rename(tmp, final) "
+    "the key has no entry, so a second writer can publish it in that window; the first writer's "
+    "os.rename(tmp, final) then fails (ENOTEMPTY) inside the except branch and the raw OSError ends the run as "
+    "'internal error'. Two `pnsa run --force` of one spec at once (or --force beside a cold run) can fail this way; "
+    "it should keep one complete entry and succeed",
+)
+def test_force_save_racing_another_writer_of_the_same_key_succeeds(tmp_path, monkeypatch):
+    """Deterministic replay of the race: the other writer publishes exactly inside the swap window."""
+    import os
+
+    cache = store.Cache(tmp_path / "cache")
+    cache.save("s", "k", _output(), {})
+    other = store.Cache(tmp_path / "cache")
+    real_rename = os.rename
+
+    def rename(src, dst):
+        real_rename(src, dst)
+        if "/.old-" in str(dst):  # the forcing writer just moved the old entry aside
+            monkeypatch.setattr(store.os, "rename", real_rename)
+            other.save("s", "k", _output(), {})  # another process stores the same key right now
+
+    monkeypatch.setattr(store.os, "rename", rename)
+    cache.save("s", "k", _output(), {}, replace=True)
+    assert cache.has("s", "k") and cache_problems(tmp_path / "cache") == []
