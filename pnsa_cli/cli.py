@@ -253,6 +253,11 @@ def _version(version: Annotated[bool, typer.Option("--version", help="Show the v
         raise typer.Exit()
 
 
+from pnsa_cli.sweep_cli import register as _register_sweeps  # noqa: E402 - adds `pnsa sweep` and `pnsa sweeps`
+
+_register_sweeps(app, load_spec)
+
+
 def _terminate(signum, frame):  # noqa: ANN001
     raise KeyboardInterrupt(f"signal {signum}")
 

@@ -220,9 +220,9 @@ class SliderMotion(Section):
 class Stance(Section):
     """Stabilisation (stance) task of Sec. V-A: inverted-pendulum load and an extra constant moment."""
 
-    mass: float = quantity("kg", "Load mass on top of the joint (not given in the paper)", 0.5, gt=0, le=1e3)
-    com_distance: float = quantity("m", "Distance of the load's centre of mass from the joint", 0.2, gt=0, le=10)
-    extra_moment: float = quantity("Nm", "Constant moment of the extra weight on the pulley", 0.1, ge=-1e3, le=1e3)
+    mass: float = quantity("kg", "Load mass on top of the joint (not given in the paper)", 0.3, gt=0, le=1e3)
+    com_distance: float = quantity("m", "Distance of the load's centre of mass from the joint", 0.1, gt=0, le=10)
+    extra_moment: float = quantity("Nm", "Constant moment of the extra weight on the pulley", 0.05, ge=-1e3, le=1e3)
     damping: float = quantity("N m s/rad", "Joint damping", 0.5, ge=0, le=1e4)
     slider: SliderMotion = Field(
         default_factory=lambda: SliderMotion(levels=[0.58, 0.78, 0.58], holds=[1.0, 2.0, 2.0], ramps=[2.0, 2.0]),

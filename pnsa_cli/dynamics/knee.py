@@ -269,7 +269,17 @@ def _simulate(
 def _initial_posture(tmap: TorqueMap, load: Callable, q_m0: float, q_near: float, task: str) -> float:
     require_inside(tmap, q_near, q_m0, f"the start of the {task} task")
     q_lo, q_hi = tmap.q_range
-    q0, found = stable_equilibrium(lambda s: tmap.torque(s, np.full_like(s, q_m0)) + load(s), q_lo, q_hi, q_near)
+    net = lambda s: tmap.torque(s, np.full_like(s, q_m0)) + load(s)  # noqa: E731
+    # Released at rest from q_near, the joint moves with the net moment to the first stable posture on
+    # that side; the nearest stable root overall can lie against the load (regression: the stance task
+    # started at -0.51 rad against its +0.1 Nm extra moment and ended on the other branch).
+    push = float(net(np.array([q_near]))[0])
+    if push > 0.0:
+        q0, found = stable_equilibrium(net, q_near, q_hi, q_near)
+    elif push < 0.0:
+        q0, found = stable_equilibrium(net, q_lo, q_near, q_near)
+    else:
+        q0, found = stable_equilibrium(net, q_lo, q_hi, q_near)
     if not found:
         raise NumericsError(
             f"no stable static posture of the {task} load at the initial slider position q_m = {q_m0:.3g} "

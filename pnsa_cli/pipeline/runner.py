@@ -114,7 +114,7 @@ def run_spec(
     resolved = resolved_dict(spec)
     started = runs.utc_now()
     selected = graph.select(spec)
-    previous = runs.previous_run(out, spec.name)
+    previous: list = []  # the last complete run of this spec, read only if a stage must explain a miss
     tmp, run_id = store.reserve_run_dir(out, runs.new_run_id(started, name or spec.name, resolved))
     manifest: dict[str, Any] = {
         "run_id": run_id,
@@ -151,7 +151,10 @@ def run_spec(
                 key = graph.cache_key(inputs)
                 keys[stage.name] = key
                 hit = cache.has(stage.name, key) and not force
-                why = explain(stage, inputs, hit, force, previous[1] if previous else None)
+                if not hit and not force and not previous:
+                    previous.append(runs.previous_run(out, spec.name))
+                earlier = previous[0] if previous else None
+                why = explain(stage, inputs, hit, force, earlier[1] if earlier else None)
                 summary.explanations.append((stage.name, why))
                 t0 = time.perf_counter()
                 if hit:

@@ -46,9 +46,9 @@ mechanism:
 dynamics:
   efficiency: 0.81   # C.8: 90 % motor x 90 % ball screw
   stance:
-    mass: 0.5          # kg
-    com_distance: 0.2  # m
-    extra_moment: 0.1  # Nm
+    mass: 0.3          # kg
+    com_distance: 0.1  # m
+    extra_moment: 0.05  # Nm
     damping: 0.5       # N m s/rad
     slider: {levels: [0.58, 0.78, 0.58], holds: [1.0, 2.0, 2.0], ramps: [2.0, 2.0]}
   swing:
@@ -65,9 +65,10 @@ notes:
     Not given in the paper. Calibrated with a; the bound of 0.6 m is deliberately loose so that the fit
     shows what the reported figures require (the report flags a connector longer than 2 L0 as implausible).
   dynamics.stance.mass: >
-    Not given in the paper; with the calibrated design k_a(0, 0.78) is only about 2.7 Nm/rad, so the load
-    (0.5 kg at 0.2 m, about 1 Nm/rad of gravity stiffness) keeps the joint near 0 at q_m = 0.78 and lets it
-    deflect at 0.58, as in Fig. 7(a).
+    Not given in the paper; with the calibrated design k_a(0, 0.78) is only about 2.7 Nm/rad and the
+    restoring torque at 0.78 is no more than about 0.2 Nm up to 20 deg, so the load (0.3 kg at 0.1 m plus
+    0.05 Nm) is light enough to be pulled back near 0 at q_m = 0.78 and still deflects the joint by about
+    25 deg at 0.58, as in Fig. 7(a).
   dynamics.swing.mass: Not given in the paper; a light shank so the knee flexes in the negative-stiffness mode.
   dynamics.swing.slider: >
     The paper moves the slider 0.78 -> 0 -> 1; q_m = 1 leaves no active leaf (singular), so the return

@@ -281,12 +281,6 @@ def test_dynamics_torque_map_reproduces_the_mechanism_curves_at_the_grid_nodes(r
     assert np.max(np.abs(along - tasks.torque.to_numpy())) < 1e-6 * np.max(np.abs(tasks.torque))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="knee.simulate_stance starts at the stable root nearest q = 0 whatever its side: q0 = -0.514 rad, "
-    "against the +0.1 Nm extra moment and beyond the mechanism's unilateral q >= 0 stop (the dynamics ignore "
-    "mechanism.unilateral), so after 0.58 -> 0.78 -> 0.58 the joint settles on the other branch (+0.575 rad)",
-)
 def test_stance_task_ends_near_its_start_posture(run):
     st = run.table("dynamics", "tasks")
     st = st[st.task == "stance"].sort_values("t")

@@ -48,9 +48,9 @@ dynamics:
   samples: 301
   sea_grid: {alpha: [2.0, 20.0], beta: [0.5, 10.0], k_0: [1.0, 100.0]}
   stance:
-    mass: 0.5
-    com_distance: 0.2
-    extra_moment: 0.1
+    mass: 0.3
+    com_distance: 0.1
+    extra_moment: 0.05
     damping: 0.5
     slider: {levels: [0.58, 0.78, 0.58], holds: [1.0, 2.0, 2.0], ramps: [2.0, 2.0]}
   swing:
