@@ -26,7 +26,15 @@ _NESTED_VALIDATOR_PATH = (
     "reports '<sub-path>: <message>' and only a top-level error gets its head split into the path, so the line reads "
     "'{got}' instead of starting with the full field path '{want}'"
 )
+_LOC_FILTER = (
+    "spec.py _message line ~464 drops every location part named 'literal' or starting with 'function-' (meant for "
+    "pydantic's own tags), including user keys: "
+)
 KNOWN_BUGS = {
+    "key-named-literal": _LOC_FILTER + "a top-level key `literal` leaves an empty location and `loc[-1]` raises "
+    "IndexError -> 'internal error', exit 1",
+    "key-named-function": _LOC_FILTER + "`actuator.cam.function-after` is reported as 'actuator.cam: unknown field' "
+    "with a wrong did-you-mean, not at its own path",
     "control-character": "store.py parse_spec_text line 132: `_UniqueKeyLoader(text)` is created outside the try, and "
     "PyYAML's Reader rejects non-printable characters in its constructor, so a BEL (or ESC, ...) gives 'internal "
     "error: ReaderError: ...' on two lines with exit 1 instead of one '<file>: unacceptable character' line, exit 2",

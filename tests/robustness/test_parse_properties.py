@@ -118,7 +118,11 @@ def test_values_inside_the_declared_bounds_are_accepted_exactly(drawn):
 
 # Keys without control characters: a key with a newline breaks the one-line rule (a known bug with its own
 # xfail test in test_bad_specs.py), and would hide every other finding of these tests behind it.
-KEYS = st.text(st.characters(blacklist_categories=("Cc", "Cs")), max_size=10)
+# Likewise keys named 'literal' or 'function-...' (spec.py _message drops them from the path: known bug, xfail
+# cases key-named-literal / key-named-function in tests/bad_specs).
+KEYS = st.text(st.characters(blacklist_categories=("Cc", "Cs")), max_size=10).filter(
+    lambda k: k != "literal" and not k.startswith("function-")
+)
 JUNK = st.recursive(
     st.none()
     | st.booleans()
