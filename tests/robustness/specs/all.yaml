@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../specs/schema.json
 # Test fixture (tests/robustness): every stage of specs/paper/braun2018-pnsa.yaml except the slow calibration,
 # at reduced resolution (small analytic and mechanism grids, 101 dynamics samples). a and e are the exact-model
 # calibration (docs/paper-notes/mechanism.md, 13): with the uncalibrated 30 mm / 20 mm the PNSA step leaves the

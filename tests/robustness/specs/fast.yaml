@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../specs/schema.json
 # Test fixture (tests/robustness): specs/paper/braun2018-pnsa.yaml without calibration, mechanism and
 # dynamics, so calibration passes the values through and analytic runs in ~1-3 s.
 name: robust-fast

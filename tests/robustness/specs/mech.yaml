@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../specs/schema.json
 # Test fixture (tests/robustness): specs/paper/braun2018-pnsa.yaml without calibration and dynamics, with
 # a small exact-mechanism grid, so a run lasts several seconds and can be killed part-way through.
 name: robust-mech
