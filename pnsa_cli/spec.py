@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 from typing import Annotated, Any, Literal
 
 import yaml
@@ -460,9 +461,21 @@ def _num(value: Any) -> str:
     return f"{value:g}" if isinstance(value, float) else str(value)
 
 
+# pydantic inserts union-member and validator tags into error locations, e.g. "literal['joint_limits']",
+# "list[list[float]]", "function-after[_ranges()]"; a user's key never contains brackets like these.
+_PYDANTIC_TAG = re.compile(r"[a-z-]+\[.*\]")
+_FIELD_PATH = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*")
+
+
+def _path_part(part: Any) -> str:
+    """A path component as one printable token (a key with a newline must not split the line)."""
+    text = str(part)
+    return text if text.isprintable() else repr(text)
+
+
 def _message(err: dict[str, Any], model: type[BaseModel]) -> tuple[str, str]:
-    loc = [p for p in err["loc"] if not (isinstance(p, str) and (p.startswith("function-") or p == "literal"))]
-    path = ".".join(str(p) for p in loc)
+    loc = [p for p in err["loc"] if not (isinstance(p, str) and _PYDANTIC_TAG.fullmatch(p))]
+    path = ".".join(_path_part(p) for p in loc)
     kind = err["type"]
     ctx = err.get("ctx", {}) or {}
     got = err.get("input")
@@ -493,9 +506,9 @@ def _message(err: dict[str, Any], model: type[BaseModel]) -> tuple[str, str]:
         return path, f"must be {want}{unit} (got {_short(got)})"
     if kind == "value_error":
         text = str(ctx.get("error", err["msg"]))
-        if ": " in text and not path:
-            head, tail = text.split(": ", 1)
-            return head, tail
+        head, _, tail = text.partition(": ")
+        if tail and _FIELD_PATH.fullmatch(head):  # a section validator naming one of its own fields
+            return (f"{path}.{head}" if path else head), tail
         return path, text
     msg = err["msg"]
     return path, f"{msg[0].lower()}{msg[1:]} (got {_short(got)})" if got is not None else msg
@@ -518,7 +531,7 @@ def cross_checks(data: dict[str, Any]) -> list[tuple[str, str]]:
     if isinstance(notes, dict):
         for path in notes:
             if not isinstance(path, str) or lookup_field(Spec, path.split(".")) is None:
-                problems.append(("notes", f"'{path}' is not a spec field"))
+                problems.append(("notes", f"{_path_part(path)!r} is not a spec field" if not str(path).isprintable() else f"'{path}' is not a spec field"))
     return problems
 
 
@@ -539,6 +552,28 @@ def parse(data: Any) -> Spec:
     return spec
 
 
+def _waypoints_reachable(spec: Spec) -> list[tuple[str, str]]:
+    """Load the robot and solve the task's inverse kinematics now, so a bad URDF or an unreachable
+    waypoint is a spec error (exit 2) before any run folder exists."""
+    if spec.robot is None or spec.robot.urdf_xml is None:
+        return []
+    from pnsa_cli.errors import NumericsError
+    from pnsa_cli.robot.ik import inverse_kinematics
+    from pnsa_cli.robot.model import Robot
+
+    try:
+        robot = Robot.from_urdf_string(spec.robot.urdf_xml, ee_frame=spec.robot.end_effector)
+    except ValueError as exc:
+        return [("robot.urdf", f"does not load: {exc}")]
+    problems = []
+    for i, w in enumerate(spec.task.waypoints):
+        try:
+            inverse_kinematics(robot, [w.position], elbow=spec.task.elbow, names=[w.name])
+        except (NumericsError, ValueError) as exc:
+            problems.append((f"task.waypoints.{i}.position", str(exc)))
+    return problems
+
+
 def relations(spec: Spec) -> list[tuple[str, str]]:
     """Problems between sections of an otherwise valid spec."""
     problems: list[tuple[str, str]] = []
@@ -553,6 +588,9 @@ def relations(spec: Spec) -> list[tuple[str, str]]:
         for key in ("q_m_start", "q_m_end"):
             if getattr(spec.dynamics.step, key) > top + 1e-12:
                 problems.append((f"dynamics.step.{key}", f"must be <= mechanism.q_m_max = {top:g}"))
+    if spec.dynamics is not None and spec.mechanism is not None and spec.mechanism.q_m_points < 4:
+        problems.append(("mechanism.q_m_points", f"must be >= 4 when the dynamics stage runs: its torque map is a bicubic spline in q_m "
+                         f"(got {spec.mechanism.q_m_points})"))
     if spec.mechanism is not None and max(spec.mechanism.datasheet_settings) > spec.mechanism.q_m_max + 1e-12:
         problems.append(("mechanism.datasheet_settings", f"must stay <= mechanism.q_m_max = {spec.mechanism.q_m_max:g}"))
     if spec.codesign is not None and spec.task is not None:
@@ -563,6 +601,7 @@ def relations(spec: Spec) -> list[tuple[str, str]]:
                     problems.append((f"task.waypoints.{i}.t", f"window edge {edge:g} s is not a node time (a multiple of period / "
                                      f"codesign.time_intervals = {dt:g} s)"))
                     break
+        problems += _waypoints_reachable(spec)
         sc = spec.codesign.stiffness_constraint
         names = [w.name for w in spec.task.waypoints]
         if sc is not None:

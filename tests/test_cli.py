@@ -22,7 +22,7 @@ COMMANDS = ("run", "validate", "schema", "runs", "show", "diff", "reproduce")
 
 def test_console_script_points_at_main():
     (ep,) = [e for e in metadata.entry_points(group="console_scripts") if e.name == "pnsa"]
-    assert ep.value == "pnsa_cli.cli:main"
+    assert ep.value == "pnsa_cli.entry:main"  # a thin wrapper that also catches Ctrl-C during imports
 
 
 def test_module_entry_point_runs_main(cli_subprocess):

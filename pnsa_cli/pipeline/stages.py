@@ -53,10 +53,12 @@ def reproduction_table(rows: list[PaperValue]) -> Table:
             "rel_diff": pd.Series(
                 [(r.ours - r.paper) / abs(r.paper) if r.paper != 0 else np.nan for r in rows], dtype="float64"
             ),
+            "rel_diff_defined": pd.Series([r.paper != 0 for r in rows], dtype="bool"),  # NaN where the paper's value is 0
             "note": [r.note for r in rows],
         }
     )
-    units = {c: "" for c in frame.columns} | {"paper": "see unit", "ours": "see unit", "abs_diff": "see unit", "rel_diff": "1"}
+    units = {c: "" for c in frame.columns} | {"paper": "see unit", "ours": "see unit", "abs_diff": "see unit", "rel_diff": "1",
+                                              "rel_diff_defined": "bool"}
     return Table(frame, units, "numbers of the papers this stage reproduces")
 
 

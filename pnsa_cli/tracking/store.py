@@ -89,6 +89,12 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         keys: set[Any] = set()
         for key_node, _ in node.value:
             key = self.construct_object(key_node, deep=deep)
+            try:
+                hash(key)
+            except TypeError:
+                raise yaml.constructor.ConstructorError(
+                    None, None, "found unhashable key (a list or mapping used as a key)", key_node.start_mark
+                ) from None
             if key in keys:
                 raise yaml.constructor.ConstructorError(None, None, f"duplicate key '{key}'", key_node.start_mark)
             keys.add(key)
@@ -129,8 +135,9 @@ def _expanded_size(node: yaml.Node, limit: int) -> int:
 
 def parse_spec_text(text: str, source: str = "spec") -> Any:
     """Parse YAML text safely: no Python tags, no duplicate keys, bounded alias expansion."""
-    loader = _UniqueKeyLoader(text)
+    loader = None
     try:
+        loader = _UniqueKeyLoader(text)  # the reader rejects control characters already here
         node = loader.get_single_node()
         if node is None:
             return None
@@ -138,6 +145,8 @@ def parse_spec_text(text: str, source: str = "spec") -> Any:
         if size > MAX_SPEC_NODES:
             raise SpecError([("", f"{source}: expands to more than {MAX_SPEC_NODES} YAML nodes through anchors and aliases")])
         return loader.construct_document(node)
+    except yaml.reader.ReaderError as exc:
+        raise SpecError([("", f"{source}: unacceptable character #x{exc.character:04x} at position {exc.position}")]) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
@@ -148,7 +157,8 @@ def parse_spec_text(text: str, source: str = "spec") -> Any:
     except RecursionError:
         raise SpecError([("", f"{source}: YAML nesting too deep")]) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def read_spec_file(path: str | Path) -> dict[str, Any]:
@@ -206,6 +216,13 @@ def dump_yaml(data: Any) -> str:
 
 
 def _atomic_write_bytes(path: Path, payload: bytes) -> None:
+    try:
+        _atomic_write_bytes_raw(path, payload)
+    except OSError as exc:
+        raise StoreError(f"cannot write {path}: {exc.strerror or exc}") from None
+
+
+def _atomic_write_bytes_raw(path: Path, payload: bytes) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     os.fchmod(fd, 0o666 & ~_UMASK)
@@ -411,25 +428,39 @@ class Cache:
         """Store a complete entry. An existing entry is kept (equal by construction) unless `replace`
         (--force), which swaps the new one in so that a damaged entry can be repaired."""
         final = self.path(stage, key)
-        final.parent.mkdir(parents=True, exist_ok=True)
         tmp = final.parent / f".tmp-{key}-{uuid.uuid4().hex[:8]}"
         try:
+            final.parent.mkdir(parents=True, exist_ok=True)
             save_stage_folder(tmp, output, figures, output.files, stage=stage)
+            self._publish(tmp, final, key, replace)
+        except OSError as exc:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise StoreError(f"cannot write the cache entry {final}: {exc.strerror or exc}") from None
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+
+    @staticmethod
+    def _publish(tmp: Path, final: Path, key: str, replace: bool) -> None:
+        try:
+            os.rename(tmp, final)
+            return
+        except OSError:
+            if not final.exists():
+                raise
+        if replace:  # --force: swap the new entry in (a damaged one gets repaired)
+            trash = final.parent / f".old-{key}-{uuid.uuid4().hex[:8]}"
+            try:
+                os.rename(final, trash)
+            except FileNotFoundError:
+                pass  # another writer is swapping too
             try:
                 os.rename(tmp, final)
             except OSError:
                 if not final.exists():
-                    raise
-                if replace:
-                    trash = final.parent / f".old-{key}-{uuid.uuid4().hex[:8]}"
-                    os.rename(final, trash)
-                    os.rename(tmp, final)
-                    shutil.rmtree(trash, ignore_errors=True)
-                else:  # another process stored the same key first
-                    shutil.rmtree(tmp, ignore_errors=True)
-        except BaseException:
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise
+                    raise  # a concurrent writer published first: its entry is as good as ours
+            shutil.rmtree(trash, ignore_errors=True)
+        shutil.rmtree(tmp, ignore_errors=True)
 
     def load(self, stage: str, key: str) -> tuple[StageOutput, dict[str, Any]]:
         return load_stage_folder(self.path(stage, key))
@@ -437,7 +468,10 @@ class Cache:
     def copy_into(self, stage: str, key: str, target: Path, run_id: str) -> None:
         """Materialise a cache entry as a run's stage folder, stamping the run id into each table."""
         source = self.path(stage, key)
-        shutil.copytree(source, target, dirs_exist_ok=True)
+        try:
+            shutil.copytree(source, target, dirs_exist_ok=True)
+        except OSError as exc:
+            raise StoreError(f"cannot copy the cache entry into {target}: {exc.strerror or exc}") from None
         for table_file in target.glob("*.parquet"):
             table = read_table(table_file)
             write_table(table_file, table, stage=stage, run_id=run_id)

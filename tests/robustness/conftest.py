@@ -35,6 +35,8 @@ VALIDITY_FLAGS = (
     "has_nontrivial",
     "stiffness_valid",
     "equilibrium_found",
+    "rel_diff_defined",
+    "has_paper_value",
 )
 
 

@@ -20,47 +20,8 @@ from tests.conftest import REPO, run_main, run_subprocess
 
 CORPUS = REPO / "tests" / "bad_specs"
 
-# Known bugs: the case shows them, the lead fixes them (then the xfail turns into a failure: drop it).
-_NESTED_VALIDATOR_PATH = (
-    "spec.py _message (value_error branch, `if ': ' in text and not path`): a model validator of a nested section "
-    "reports '<sub-path>: <message>' and only a top-level error gets its head split into the path, so the line reads "
-    "'{got}' instead of starting with the full field path '{want}'"
-)
-_LOC_FILTER = (
-    "spec.py _message line ~464 drops every location part named 'literal' or starting with 'function-' (meant for "
-    "pydantic's own tags), including user keys: "
-)
-KNOWN_BUGS = {
-    "key-named-literal": _LOC_FILTER + "a top-level key `literal` leaves an empty location and `loc[-1]` raises "
-    "IndexError -> 'internal error', exit 1",
-    "key-named-function": _LOC_FILTER + "`actuator.cam.function-after` is reported as 'actuator.cam: unknown field' "
-    "with a wrong did-you-mean, not at its own path",
-    "control-character": "store.py parse_spec_text line 132: `_UniqueKeyLoader(text)` is created outside the try, and "
-    "PyYAML's Reader rejects non-printable characters in its constructor, so a BEL (or ESC, ...) gives 'internal "
-    "error: ReaderError: ...' on two lines with exit 1 instead of one '<file>: unacceptable character' line, exit 2",
-    "complex-key": "store.py _UniqueKeyLoader.construct_mapping: `if key in keys` with a list key (YAML complex key "
-    "'? [a, b]') raises TypeError: unhashable type: 'list' -> 'internal error', exit 1; PyYAML's own check "
-    "('found unhashable key', with line and column) never runs because the duplicate check comes first",
-    "newline-in-key": "spec.py _message (extra_forbidden) and cross_checks (notes): the unknown key is printed raw, so "
-    "a key containing a newline splits the problem over two lines ('leaf' / 'L0: unknown field ...'); the path "
-    "part should be escaped (e.g. repr) to keep one line per problem",
-    "codesign-overlapping-windows": _NESTED_VALIDATOR_PATH.format(
-        got="task: waypoints.1.t: ...", want="task.waypoints.1.t"
-    ),
-    "codesign-window-after-period": _NESTED_VALIDATOR_PATH.format(
-        got="task: waypoints.4.t: ...", want="task.waypoints.4.t"
-    ),
-    "codesign-unordered-window": _NESTED_VALIDATOR_PATH.format(
-        got="task.waypoints.2: t: ...", want="task.waypoints.2.t"
-    ),
-    "codesign-spring-range-reversed": _NESTED_VALIDATOR_PATH.format(
-        got="codesign: spring_range.0: ...", want="codesign.spring_range.0"
-    ),
-    "codesign-unreachable-waypoint": "spec.py relations(): no reachability check of task.waypoints.*.position; "
-    "`pnsa validate` says valid (exit 0) and `pnsa run` fails in the codesign stage with exit 1 ('task.waypoints.1 "
-    "(p2) at (5, 5, 5) m is unreachable: distance 8.382 m from the shoulder is outside the reachable range "
-    "[0, 1.6] m') after creating a failed run folder; the IK check should run at validation: exit 2, nothing written",
-}
+# Known bugs: a case that shows an open bug is listed here and runs as a strict xfail (drop it once fixed).
+KNOWN_BUGS: dict[str, str] = {}  # case -> open bug (none open: every case passes)
 
 # TODO(lead): the codesign/robot/task/spool sections are not merged yet; their cases run as soon as
 # spec.Spec has a `codesign` field, and are skipped (pending) until then.

@@ -46,14 +46,6 @@ def _output():
     )
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="store.py Cache.save(replace=True) (--force): between os.rename(final, trash) and os.rename(tmp, final) "
-    "the key has no entry, so a second writer can publish it in that window; the first writer's "
-    "os.rename(tmp, final) then fails (ENOTEMPTY) inside the except branch and the raw OSError ends the run as "
-    "'internal error'. Two `pnsa run --force` of one spec at once (or --force beside a cold run) can fail this way; "
-    "it should keep one complete entry and succeed",
-)
 def test_force_save_racing_another_writer_of_the_same_key_succeeds(tmp_path, monkeypatch):
     """Deterministic replay of the race: the other writer publishes exactly inside the swap window."""
     import os

@@ -75,12 +75,6 @@ def test_full_disk_leaves_no_complete_looking_run_and_a_clean_cache(full_disk_ru
                 store.read_json(d / "manifest.json").get("status") == "complete"]  # fmt: skip
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="store.py _atomic_write_bytes / Cache.save let the raw OSError(ENOSPC) escape (runner.py only wraps "
-    "the first two writes in StoreError), so main() prints 'internal error: OSError: [Errno 28] No space left on "
-    "device' without saying which file or folder; it should be 'error: cannot write <path>: No space left on device'",
-)
 def test_full_disk_is_one_clear_line(full_disk_run):
     _, r = full_disk_run
     assert_one_clean_line(r, "No space left on device", "/full/")
@@ -94,12 +88,6 @@ def test_read_only_runs_folder_is_one_clear_line(tmpfs, tmp_path):
     assert list(ro.iterdir()) == []
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="store.py Cache.save: `final.parent.mkdir(...)` on a read-only cache raises a raw OSError(EROFS) -> "
-    "'internal error: OSError: [Errno 30] Read-only file system: ...'; it should be one 'error: cannot write the "
-    "cache <path>: Read-only file system' line (or the run should go on without caching)",
-)
 def test_read_only_cache_is_one_clear_line(tmpfs, tmp_path):
     ro = tmpfs("rocache", "ro,size=64k")
     out = tmp_path / "runs"
@@ -110,9 +98,9 @@ def test_read_only_cache_is_one_clear_line(tmpfs, tmp_path):
 
 def _count_writes(monkeypatch) -> list[Path]:
     calls: list[Path] = []
-    real = store._atomic_write_bytes
+    real = store._atomic_write_bytes_raw
     monkeypatch.setattr(
-        store, "_atomic_write_bytes", lambda path, payload: (calls.append(path), real(path, payload))[1]
+        store, "_atomic_write_bytes_raw", lambda path, payload: (calls.append(path), real(path, payload))[1]
     )
     return calls
 
@@ -127,7 +115,8 @@ def _writes_of_a_cached_run(tmp_path, fast_cache, monkeypatch) -> int:
 
 
 def _enospc_on_call(monkeypatch, n: int) -> None:
-    real = store._atomic_write_bytes
+    # the raw OS-level writer: the store's own error handling above it must turn ENOSPC into one line
+    real = store._atomic_write_bytes_raw
     count = [0]
 
     def write(path, payload):
@@ -136,7 +125,7 @@ def _enospc_on_call(monkeypatch, n: int) -> None:
             raise OSError(errno.ENOSPC, "No space left on device", str(path))
         return real(path, payload)
 
-    monkeypatch.setattr(store, "_atomic_write_bytes", write)
+    monkeypatch.setattr(store, "_atomic_write_bytes_raw", write)
 
 
 @pytest.mark.parametrize("fraction", [0.0, 0.3, 0.6, 0.99])
@@ -157,8 +146,8 @@ def test_disk_full_at_any_write_keeps_runs_and_cache_consistent(tmp_path, fast_c
     "fraction",
     [
         0.0,
-        pytest.param(0.3, marks=pytest.mark.xfail(strict=True, reason="see test_full_disk_is_one_clear_line")),
-        pytest.param(0.99, marks=pytest.mark.xfail(strict=True, reason="see test_full_disk_is_one_clear_line")),
+        0.3,
+        0.99,
     ],
 )
 def test_disk_full_at_any_write_is_one_clear_line(tmp_path, fast_cache, monkeypatch, fraction):

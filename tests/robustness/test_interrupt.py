@@ -127,14 +127,8 @@ def test_signals_at_random_points_then_resume(tmp_path, example_run):
     assert runs_folder_problems(out) == [] and cache_problems(out / ".cache") == []
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="pnsa_cli/cli.py imports typer and rich at module level, before main() (line ~252) can catch "
-    "KeyboardInterrupt: Ctrl-C in the first ~0.5 s of any pnsa command prints a ~20-line KeyboardInterrupt "
-    "traceback from the import machinery (exit -2) instead of 'interrupted' with exit 130",
-)
 def test_ctrl_c_while_pnsa_is_still_starting_is_not_a_traceback(tmp_path):
-    # Deterministic stand-in for an early Ctrl-C: the console script imports pnsa_cli.cli, and a SIGINT
+    # Deterministic stand-in for an early Ctrl-C: the console script (pnsa_cli.entry) imports pnsa_cli.cli, and a SIGINT
     # is delivered to the process while `rich` is being imported.
     code = textwrap.dedent(
         f"""
@@ -149,7 +143,7 @@ def test_ctrl_c_while_pnsa_is_still_starting_is_not_a_traceback(tmp_path):
 
         sys.meta_path.insert(0, CtrlC())
         sys.argv = ["pnsa", "validate", {str(FAST_SPEC)!r}]
-        from pnsa_cli.cli import main
+        from pnsa_cli.entry import main  # the console script's target
         sys.exit(main())
         """
     )

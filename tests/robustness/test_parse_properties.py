@@ -116,13 +116,10 @@ def test_values_inside_the_declared_bounds_are_accepted_exactly(drawn):
         assert got == value and type(got) is type(value), (path, got, value)
 
 
-# Keys without control characters: a key with a newline breaks the one-line rule (a known bug with its own
-# xfail test in test_bad_specs.py), and would hide every other finding of these tests behind it.
-# Likewise keys named 'literal' or 'function-...' (spec.py _message drops them from the path: known bug, xfail
-# cases key-named-literal / key-named-function in tests/bad_specs).
-KEYS = st.text(st.characters(blacklist_categories=("Cc", "Cs")), max_size=10).filter(
-    lambda k: k != "literal" and not k.startswith("function-")
-)
+# Any key at all, including the ones that once broke the one-line rule: a newline (now shown as its repr)
+# and names like pydantic's own location tags ('literal', 'function-...'), regressions of corpus cases
+# newline-in-key, key-named-literal and key-named-function.
+KEYS = st.text(max_size=10) | st.sampled_from(["literal", "function-after", "leaf\nL0"])
 JUNK = st.recursive(
     st.none()
     | st.booleans()
@@ -175,7 +172,9 @@ def mutated_specs(draw) -> dict:
 
 
 def assert_clean_rejection(exc: SpecError, data: Any) -> None:
-    top = set(spec_mod.Spec.model_fields) | (set(map(str, data)) if isinstance(data, dict) else set())
+    keys = set(map(str, data)) if isinstance(data, dict) else set()
+    # a key that is not printable is shown as its repr, so that its problem stays on one line
+    top = set(spec_mod.Spec.model_fields) | keys | {repr(k) for k in keys if not k.isprintable()}
     assert exc.problems, "a SpecError without a problem"
     for path, message in exc.problems:
         line = f"{path}: {message}" if path else message
@@ -245,7 +244,7 @@ def _load_then_parse(text: str) -> None:
 
 
 PRINTABLE = st.text(st.characters(blacklist_categories=("Cc", "Cs")), max_size=8)
-KNOWN_LOADER_BUGS = ("\x00", "\x07", "? [1]\n: 2\n")
+KNOWN_LOADER_BUGS: tuple[str, ...] = ()  # none open (control characters and complex keys were)
 
 
 @settings(max_examples=300, deadline=None)
@@ -260,13 +259,6 @@ def test_random_printable_yaml_text_never_crashes_the_loader(text):
 
 
 @settings(max_examples=300, deadline=None)
-@pytest.mark.xfail(
-    strict=True,
-    reason="store.py parse_spec_text: (1) `_UniqueKeyLoader(text)` (line 132) runs outside the try, so a control "
-    "character such as BEL or ESC raises yaml ReaderError -> 'internal error', exit 1, two lines; (2) "
-    "_UniqueKeyLoader.construct_mapping does `key in keys` on a complex (list) key, TypeError unhashable -> "
-    "'internal error'. Both should be one '<file>: ...' line, exit 2 (see test_bad_specs.py for each)",
-)
 @given(st.lists(YAML_TOKENS | st.text(max_size=8), max_size=12).map("".join))
 def test_any_yaml_text_never_crashes_the_loader(text):
     _load_then_parse(text)

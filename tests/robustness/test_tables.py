@@ -21,12 +21,7 @@ EXAMPLE_STAGES = ("calibration", "analytic", "mechanism", "dynamics")  # what AL
 TABLES = [f"{s.name}/{t}.parquet" for s in graph.STAGES if s.name in EXAMPLE_STAGES for t in s.tables]
 TABLES.append("metrics.parquet")
 
-VIOLATIONS = {
-    "mechanism/reproduction.parquet": "stages.py reproduction_table (line ~54) writes rel_diff = NaN whenever the "
-    "paper value is 0 (here 'Braun 2018, C.6 motor force at the origin', paper 0 N), and the table has no flag or "
-    "documented kind saying the relative difference is undefined for that row; add a flag column (e.g. "
-    "rel_diff_defined) or document it, instead of an unmarked NaN",
-}
+VIOLATIONS: dict[str, str] = {}  # table -> known violation (none open)
 
 
 def test_example_spec_runs_the_stages_scanned():

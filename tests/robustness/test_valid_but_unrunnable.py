@@ -9,14 +9,6 @@ from tests.conftest import run_main
 from tests.robustness.conftest import ALL_SPEC
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="spec.py Mechanism.q_m_points allows ge=2, but the dynamics stage's TorqueMap needs a cubic spline over "
-    "q_m (dynamics/models.py _check_axis, line ~142: 'q_m grid must be ... at least 4 points'): with "
-    "mechanism.q_m_points = 3 and a dynamics section, `pnsa validate` says valid and `pnsa run` computes the "
-    "mechanism (~10 s) then ends with 'internal error: ValueError: ...' (exit 1) in stage dynamics; it should be a "
-    "validation line 'mechanism.q_m_points: ...' (exit 2) when dynamics is present",
-)
 def test_too_few_slider_points_for_the_dynamics_is_a_spec_error(tmp_path):
     r = run_main("validate", ALL_SPEC, "--set", "mechanism.q_m_points=3")
     assert r.code == 2, r.stdout
