@@ -10,7 +10,7 @@ import json
 import os
 import signal
 import sys
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
@@ -146,7 +146,7 @@ def show(run_ref: Annotated[str, typer.Argument(metavar="RUN")], out: OutOpt = P
         out_console.print(metrics)
 
 
-class DiffFormat(str, Enum):
+class DiffFormat(StrEnum):
     table = "table"
     csv = "csv"
     json = "json"

@@ -178,7 +178,10 @@ class Mechanism(Section):
         "'printed' (F_e of (21) as printed); see docs/paper-notes.md",
     )
     datasheet_settings: list[Annotated[float, Field(ge=0, le=0.95)]] = Field(
-        default_factory=lambda: [0.0, 0.3, 0.6, 0.9], description="Slider positions of the datasheet curves [1]", min_length=1, max_length=20
+        default_factory=lambda: [0.0, 0.3, 0.6, 0.9],
+        description="Slider positions of the datasheet curves [1]",
+        min_length=1,
+        max_length=20,
     )
 
 
@@ -199,9 +202,15 @@ class Step(Section):
 class SeaGrid(Section):
     """Grid over which the computed SEA stability limits are compared with (15) and (16)."""
 
-    alpha: list[Annotated[float, Field(gt=0, le=1e4)]] = Field(default_factory=lambda: [2.0, 5.0, 20.0, 50.0], description="[1/s]", min_length=1, max_length=50)
-    beta: list[Annotated[float, Field(gt=0, le=1e4)]] = Field(default_factory=lambda: [0.5, 2.0, 10.0], description="[1/s]", min_length=1, max_length=50)
-    k_0: list[Annotated[float, Field(gt=0, le=1e8)]] = Field(default_factory=lambda: [1.0, 10.0, 100.0], description="[1/s^2]", min_length=1, max_length=50)
+    alpha: list[Annotated[float, Field(gt=0, le=1e4)]] = Field(
+        default_factory=lambda: [2.0, 5.0, 20.0, 50.0], description="[1/s]", min_length=1, max_length=50
+    )
+    beta: list[Annotated[float, Field(gt=0, le=1e4)]] = Field(
+        default_factory=lambda: [0.5, 2.0, 10.0], description="[1/s]", min_length=1, max_length=50
+    )
+    k_0: list[Annotated[float, Field(gt=0, le=1e8)]] = Field(
+        default_factory=lambda: [1.0, 10.0, 100.0], description="[1/s^2]", min_length=1, max_length=50
+    )
 
 
 class SliderMotion(Section):
@@ -282,8 +291,12 @@ class Waypoint(Section):
     """A Cartesian position where the end effector must stop during a time window (Table 1, (7)-(10))."""
 
     name: str = Field(description="Label, e.g. p1", min_length=1, max_length=64)
-    t: list[Annotated[float, Field(ge=0, le=1e6)]] = Field(description="Stop window [t1, t2], t1 = t2 for a single instant [s]", min_length=2, max_length=2)
-    position: list[Annotated[float, Field(ge=-1e3, le=1e3)]] = Field(description="End-effector position (x, y, z) [m]", min_length=3, max_length=3)
+    t: list[Annotated[float, Field(ge=0, le=1e6)]] = Field(
+        description="Stop window [t1, t2], t1 = t2 for a single instant [s]", min_length=2, max_length=2
+    )
+    position: list[Annotated[float, Field(ge=-1e3, le=1e3)]] = Field(
+        description="End-effector position (x, y, z) [m]", min_length=3, max_length=3
+    )
 
     @model_validator(mode="after")
     def _ordered(self) -> Waypoint:
@@ -331,14 +344,18 @@ class Codesign(Section):
     time_intervals: int = count("N_t: trajectory Hermite intervals over the period (window edges must be node times)", 40, ge=2, le=2000)
     gauss_points: int = count("Gauss-Legendre points per interval for the cost integrals", 4, ge=2, le=16)
     spring_intervals: int = count("N: Hermite intervals of each spring over its range", 6, ge=1, le=200)
-    lambda_nonlinear: float = quantity("s rad^4", "Curvature penalty weight lambda_i of the nonlinear springs (Fig. 5: 0.2)", 0.2, ge=0, le=1e12)
+    lambda_nonlinear: float = quantity(
+        "s rad^4", "Curvature penalty weight lambda_i of the nonlinear springs (Fig. 5: 0.2)", 0.2, ge=0, le=1e12
+    )
     spring_range: Literal["joint_limits"] | list[list[float]] = Field(
         "joint_limits", description="Range [q_min, q_max] of each spring [rad]: the URDF joint limits, or one pair per joint"
     )
     max_iterations: int = count("SQP iteration cap of each outer optimisation", 300, ge=1, le=100_000)
     tolerance: float = quantity("1", "SQP function tolerance", 1e-10, gt=0, le=1)
     lambda_sweep: list[Annotated[float, Field(ge=0, le=1e12)]] = Field(
-        default_factory=lambda: [0.02, 0.2, 2.0, 20.0, 200.0], description="Fig. 6: lambda values for the first sweep joint [s rad^4]", max_length=50
+        default_factory=lambda: [0.02, 0.2, 2.0, 20.0, 200.0],
+        description="Fig. 6: lambda values for the first sweep joint [s rad^4]",
+        max_length=50,
     )
     sweep_joint: int = count("Joint of the lambda sweep and of Fig. 5(a), 1-based", 1, ge=1, le=100)
     stiffness_constraint: StiffnessConstraint | None = Field(None, description="Fig. 7: stiffness lower bounds")
@@ -361,8 +378,12 @@ class SpoolJoint(Section):
     max_radius: float = quantity("m", "Target largest spool radius; sets the spring stiffness (paper: 19 to 93 mm)", 0.05, gt=0, le=5)
     pre_extension: float = quantity("m", "Pre-extension of the linear spring at the spool's first angle", 0.2, gt=0, le=10)
     shift_margin: float = quantity(
-        "1", "Counter-spool torque c = max(w, 0) + margin * max|w|: a larger margin keeps the variable spool's torque away "
-        "from zero, which keeps its outline convex", 2.0, gt=0, le=100,
+        "1",
+        "Counter-spool torque c = max(w, 0) + margin * max|w|: a larger margin keeps the variable spool's torque away "
+        "from zero, which keeps its outline convex",
+        2.0,
+        gt=0,
+        le=100,
     )
 
     @model_validator(mode="after")
@@ -531,7 +552,12 @@ def cross_checks(data: dict[str, Any]) -> list[tuple[str, str]]:
     if isinstance(notes, dict):
         for path in notes:
             if not isinstance(path, str) or lookup_field(Spec, path.split(".")) is None:
-                problems.append(("notes", f"{_path_part(path)!r} is not a spec field" if not str(path).isprintable() else f"'{path}' is not a spec field"))
+                problems.append(
+                    (
+                        "notes",
+                        f"{_path_part(path)!r} is not a spec field" if not str(path).isprintable() else f"'{path}' is not a spec field",
+                    )
+                )
     return problems
 
 
@@ -589,8 +615,12 @@ def relations(spec: Spec) -> list[tuple[str, str]]:
             if getattr(spec.dynamics.step, key) > top + 1e-12:
                 problems.append((f"dynamics.step.{key}", f"must be <= mechanism.q_m_max = {top:g}"))
     if spec.dynamics is not None and spec.mechanism is not None and spec.mechanism.q_m_points < 4:
-        problems.append(("mechanism.q_m_points", f"must be >= 4 when the dynamics stage runs: its torque map is a bicubic spline in q_m "
-                         f"(got {spec.mechanism.q_m_points})"))
+        problems.append(
+            (
+                "mechanism.q_m_points",
+                f"must be >= 4 when the dynamics stage runs: its torque map is a bicubic spline in q_m (got {spec.mechanism.q_m_points})",
+            )
+        )
     if spec.mechanism is not None and max(spec.mechanism.datasheet_settings) > spec.mechanism.q_m_max + 1e-12:
         problems.append(("mechanism.datasheet_settings", f"must stay <= mechanism.q_m_max = {spec.mechanism.q_m_max:g}"))
     if spec.codesign is not None and spec.task is not None:
@@ -598,8 +628,12 @@ def relations(spec: Spec) -> list[tuple[str, str]]:
         for i, w in enumerate(spec.task.waypoints):
             for edge in w.t:
                 if abs(edge / dt - round(edge / dt)) > 1e-9 * max(1.0, edge / dt):
-                    problems.append((f"task.waypoints.{i}.t", f"window edge {edge:g} s is not a node time (a multiple of period / "
-                                     f"codesign.time_intervals = {dt:g} s)"))
+                    problems.append(
+                        (
+                            f"task.waypoints.{i}.t",
+                            f"window edge {edge:g} s is not a node time (a multiple of period / codesign.time_intervals = {dt:g} s)",
+                        )
+                    )
                     break
         problems += _waypoints_reachable(spec)
         sc = spec.codesign.stiffness_constraint

@@ -9,8 +9,8 @@ each is computable from the analytic (closed_form) or the exact (composite) mode
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -196,7 +196,7 @@ def calibrate(params: dict, unknowns: list[Unknown], targets: list[Target], mode
 
     def resid(x):
         pr = dict(params)
-        pr.update({u.name: float(v) for u, v in zip(unknowns, x)})
+        pr.update({u.name: float(v) for u, v in zip(unknowns, x, strict=True)})
         n_eval[0] += 1
         if progress is not None:
             progress(min(n_eval[0], tol.MECH_CAL_MAX_NFEV), tol.MECH_CAL_MAX_NFEV)
@@ -210,7 +210,7 @@ def calibrate(params: dict, unknowns: list[Unknown], targets: list[Target], mode
     hi = np.array([u.upper for u in unknowns])
     sol = least_squares(resid, x0, bounds=(lo, hi), x_scale=hi - lo, ftol=tol.MECH_CAL_FTOL,
                         xtol=tol.MECH_CAL_XTOL, max_nfev=tol.MECH_CAL_MAX_NFEV, diff_step=1e-4)
-    values = {u.name: float(v) for u, v in zip(unknowns, sol.x)}
+    values = {u.name: float(v) for u, v in zip(unknowns, sol.x, strict=True)}
     pr = dict(params)
     pr.update(values)
     res = evaluate_targets(pr, targets, model)

@@ -10,8 +10,8 @@ the continuation path (checked against central differences in the tests).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -74,7 +74,7 @@ class CompositeModel:
         if continuation:
             st, U = self.leaf.solve_path(q_grid, q_m_grid, progress=progress)
         else:
-            rows, us = [], []
+            rows = []
             nq = q_grid.size
             for j, qm in enumerate(q_m_grid):
                 for i, qi in enumerate(q_grid):

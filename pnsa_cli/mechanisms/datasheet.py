@@ -7,8 +7,8 @@ deflection and to change stiffness at q = 0 (zero by C.6), and the bifurcation p
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

@@ -11,8 +11,8 @@ interpolation of (f_a, -k_a) and polished by Newton steps on the exact model.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from scipy.optimize import brentq
@@ -81,9 +81,9 @@ def _roots_on_row(model: CompositeModel, q, f, k, u, q_m):
         h = q[i + 1] - q[i]
         d0, d1 = -k[i] * h, -k[i + 1] * h
 
-        def herm(t):
-            return ((2 * t**3 - 3 * t**2 + 1) * f0 + (t**3 - 2 * t**2 + t) * d0
-                    + (-2 * t**3 + 3 * t**2) * f1 + (t**3 - t**2) * d1)
+        def herm(t):  # used at once by brentq below, so the loop variables are the current ones
+            return ((2 * t**3 - 3 * t**2 + 1) * f0 + (t**3 - 2 * t**2 + t) * d0  # noqa: B023
+                    + (-2 * t**3 + 3 * t**2) * f1 + (t**3 - t**2) * d1)  # noqa: B023
 
         try:
             t = brentq(herm, 0.0, 1.0, xtol=1e-14)

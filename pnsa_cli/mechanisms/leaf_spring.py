@@ -26,8 +26,8 @@ leaf is clamped at the slider, sliding=False, to test the alternative reading).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -238,7 +238,7 @@ class LeafSpringSolver:
             try:
                 du = -np.linalg.solve(Jt, Rt[..., None])[..., 0]
             except np.linalg.LinAlgError:
-                du = np.stack([-np.linalg.lstsq(Ji, Ri, rcond=None)[0] for Ji, Ri in zip(Jt, Rt)])
+                du = np.stack([-np.linalg.lstsq(Ji, Ri, rcond=None)[0] for Ji, Ri in zip(Jt, Rt, strict=True)])
             big = np.max(np.abs(du), axis=1)
             scale = np.minimum(1.0, tol.MECH_LEAF_MAX_STEP / np.maximum(big, 1e-300))
             u[:, jdx] += (du * scale[:, None]).T

@@ -50,15 +50,18 @@ def reproduction_table(rows: list[PaperValue]) -> Table:
             "ours": pd.Series([r.ours for r in rows], dtype="float64"),
             "unit": [r.unit for r in rows],
             "abs_diff": pd.Series([r.ours - r.paper for r in rows], dtype="float64"),
-            "rel_diff": pd.Series(
-                [(r.ours - r.paper) / abs(r.paper) if r.paper != 0 else np.nan for r in rows], dtype="float64"
-            ),
+            "rel_diff": pd.Series([(r.ours - r.paper) / abs(r.paper) if r.paper != 0 else np.nan for r in rows], dtype="float64"),
             "rel_diff_defined": pd.Series([r.paper != 0 for r in rows], dtype="bool"),  # NaN where the paper's value is 0
             "note": [r.note for r in rows],
         }
     )
-    units = {c: "" for c in frame.columns} | {"paper": "see unit", "ours": "see unit", "abs_diff": "see unit", "rel_diff": "1",
-                                              "rel_diff_defined": "bool"}
+    units = {c: "" for c in frame.columns} | {
+        "paper": "see unit",
+        "ours": "see unit",
+        "abs_diff": "see unit",
+        "rel_diff": "1",
+        "rel_diff_defined": "bool",
+    }
     return Table(frame, units, "numbers of the papers this stage reproduces")
 
 
@@ -137,17 +140,31 @@ def calibration(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOu
     fitted = ", ".join(f"{n} = {v:.4g} {CALIBRATION_PARAMETERS[n]}" for n, v in result.values.items())
     notes = [
         f"Calibrated with the {setup.model} model: {fitted} ({result.n_evaluations} model evaluations; optimiser: {result.message}).",
-        "Targets " + ("are met together" if result.targets_met else "cannot all be met")
-        + (" with physically plausible geometry." if result.plausible else ", but only with implausible geometry (a fitted length beyond the plausible size): the reported figures are not mutually consistent for a compact mechanism."),
+        "Targets "
+        + ("are met together" if result.targets_met else "cannot all be met")
+        + (
+            " with physically plausible geometry."
+            if result.plausible
+            else ", but only with implausible geometry (a fitted length beyond the plausible size): "
+            "the reported figures are not mutually consistent for a compact mechanism."
+        ),
     ]
     return StageOutput(
         tables={
             "parameters": _parameter_table(rows),
             "targets": _target_table(list(result.targets), sources, setup.tolerance),
             "reproduction": reproduction_table(
-                [PaperValue(f"Braun 2018, {sources[t.name] or t.name}", f"calibration target {t.name}", t.wanted, t.achieved,
-                            TARGET_UNITS[t.name], f"fitted: {setup.model} model, {', '.join(result.values)} calibrated to it")
-                 for t in result.targets]
+                [
+                    PaperValue(
+                        f"Braun 2018, {sources[t.name] or t.name}",
+                        f"calibration target {t.name}",
+                        t.wanted,
+                        t.achieved,
+                        TARGET_UNITS[t.name],
+                        f"fitted: {setup.model} model, {', '.join(result.values)} calibrated to it",
+                    )
+                    for t in result.targets
+                ]
             ),
         },
         metrics=metrics,
@@ -158,7 +175,9 @@ def calibration(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOu
 def _parameter_table(rows) -> Table:
     frame = pd.DataFrame(rows, columns=["parameter", "value", "source", "lower", "upper"])
     frame["unit"] = [CALIBRATION_PARAMETERS[n] for n in frame["parameter"]]
-    frame = frame[["parameter", "value", "unit", "source", "lower", "upper"]].astype({"value": "float64", "lower": "float64", "upper": "float64"})
+    frame = frame[["parameter", "value", "unit", "source", "lower", "upper"]].astype(
+        {"value": "float64", "lower": "float64", "upper": "float64"}
+    )
     units = {"parameter": "", "value": "see unit", "unit": "", "source": "spec|calibrated", "lower": "see unit", "upper": "see unit"}
     return Table(frame, units, "actuator parameters used downstream; lower/upper only for calibrated ones (NaN otherwise)")
 
@@ -175,7 +194,15 @@ def _target_table(targets, sources, tolerance: float = 0.1) -> Table:
             "source": pd.Series([sources.get(t.name, "") for t in targets], dtype="object"),
         }
     )
-    units = {"target": "", "wanted": "target's unit", "achieved": "target's unit", "weight": "1", "residual": "1", "met": "bool", "source": ""}
+    units = {
+        "target": "",
+        "wanted": "target's unit",
+        "achieved": "target's unit",
+        "weight": "1",
+        "residual": "1",
+        "met": "bool",
+        "source": "",
+    }
     return Table(frame, units, "calibration targets: wanted, achieved, weighted relative residual")
 
 
@@ -240,14 +267,22 @@ def _analytic_tables(m: pnsa.AnalyticPNSA) -> dict[str, Table]:
     minimal_units = {"q_m": "1", "mode": "", "q_eq": "rad", "k_origin": "Nm/rad", "k_eq": "Nm/rad", "q_m0": "1"}
     rows = [
         PaperValue(
-            "Braun 2018, C.5", "minimum stiffness at the origin k_a(0, q_m=0)", -1.9, float(m.k_a0[0]), "Nm/rad",
+            "Braun 2018, C.5",
+            "minimum stiffness at the origin k_a(0, q_m=0)",
+            -1.9,
+            float(m.k_a0[0]),
+            "Nm/rad",
             "closed forms (23)+(27) with the spec's lever arms a, e",
         ),
     ]
     if m.q_m0 is not None:
         rows.append(
             PaperValue(
-                "Braun 2018, Sec. V-B", "mode switch q_m0 (analytic, C.3)", 0.6, m.q_m0, "1",
+                "Braun 2018, Sec. V-B",
+                "mode switch q_m0 (analytic, C.3)",
+                0.6,
+                m.q_m0,
+                "1",
                 "the paper reports equilibrium control for q_m in [0, 0.6]",
             )
         )
@@ -332,8 +367,9 @@ def mechanism(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutp
     eq_family = model.family(q_half, sweep_q_m, progress=progress("equilibrium family"))
     eq = equilibria(model, sweep_q_m, q_max=m.q_max, n_q=m.q_points, unilateral=m.unilateral, family=eq_family)
     sweep = hysteresis_sweep(model, sweep_q_m[::-1], q_max=m.q_max, unilateral=m.unilateral, family=eq_family)
-    sheet = datasheet(p, c, q_m_max=m.q_m_max, settings=tuple(m.datasheet_settings), q_max=m.q_max, n_q=m.q_points,
-                      progress=progress("datasheet"))
+    sheet = datasheet(
+        p, c, q_m_max=m.q_m_max, settings=tuple(m.datasheet_settings), q_max=m.q_max, n_q=m.q_points, progress=progress("datasheet")
+    )
     tables = {
         "curves": _mechanism_curves(family, p, c),
         "cam": _cam_table(cam_state(q, c)),
@@ -346,9 +382,19 @@ def mechanism(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutp
     tables["reproduction"] = reproduction_table(
         [
             PaperValue("Braun 2018, C.5", "minimum stiffness at the origin k_a(0, 0), exact model", -1.9, sheet.k_total_min, "Nm/rad"),
-            *([PaperValue("Braun 2018, Sec. V-B", "mode switch q_m0, exact model", 0.6, eq.q_m0_exact, "1")] if eq.q_m0_exact is not None else []),
-            PaperValue("Braun 2018, Fig. 8(b)", "largest equilibrium flexion (static, exact model)", float(np.radians(60.0)), eq.q_eq_max, "rad",
-                       "the paper reports knee flexion up to 60 deg"),
+            *(
+                [PaperValue("Braun 2018, Sec. V-B", "mode switch q_m0, exact model", 0.6, eq.q_m0_exact, "1")]
+                if eq.q_m0_exact is not None
+                else []
+            ),
+            PaperValue(
+                "Braun 2018, Fig. 8(b)",
+                "largest equilibrium flexion (static, exact model)",
+                float(np.radians(60.0)),
+                eq.q_eq_max,
+                "rad",
+                "the paper reports knee flexion up to 60 deg",
+            ),
             PaperValue("Braun 2018, C.6", "motor force at the origin, max over q_m", 0.0, sheet.motor_force_at_origin_max, "N"),
         ]
     )
@@ -377,8 +423,17 @@ def _mechanism_curves(f, p: cf.LeafParams, c: cf.CamParams) -> Table:
     for name, (torque, stiffness) in analytic.items():
         rows.append(_curve_block("analytic", name, QM, Q, torque, stiffness, np.full_like(Q, np.nan), False, np.ones_like(Q, bool)))
     frame = pd.concat(rows, ignore_index=True)
-    units = {"model": "exact|analytic", "mechanism": "positive|negative|composite", "q_m": "1", "q": "rad", "torque": "Nm",
-             "stiffness": "Nm/rad", "motor_force": "N", "motor_force_modelled": "bool", "converged": "bool"}
+    units = {
+        "model": "exact|analytic",
+        "mechanism": "positive|negative|composite",
+        "q_m": "1",
+        "q": "rad",
+        "torque": "Nm",
+        "stiffness": "Nm/rad",
+        "motor_force": "N",
+        "motor_force_modelled": "bool",
+        "converged": "bool",
+    }
     return Table(frame, units, "torque-deflection families; motor_force only where motor_force_modelled (exact model)")
 
 
@@ -398,8 +453,16 @@ def _cam_table(state) -> Table:
         {"q": state.q, "f_II": state.f_II, "f_II_printed": state.f_II_printed, "stiffness": state.k_II,
          "theta_1": state.theta_1, "theta_2": state.theta_2, "compression": state.c, "energy": state.V}
     )  # fmt: skip
-    units = {"q": "rad", "f_II": "Nm", "f_II_printed": "Nm", "stiffness": "Nm/rad", "theta_1": "rad", "theta_2": "rad",
-             "compression": "m", "energy": "J"}
+    units = {
+        "q": "rad",
+        "f_II": "Nm",
+        "f_II_printed": "Nm",
+        "stiffness": "Nm/rad",
+        "theta_1": "rad",
+        "theta_2": "rad",
+        "compression": "m",
+        "energy": "J",
+    }
     return Table(frame, units, "exact cam mechanism (24)-(25): energy-consistent and printed moment, contact angles, compression")
 
 
@@ -432,8 +495,16 @@ def _equilibria_table(eq, sweep) -> Table:
          "jumped": sweep.jumped}
     )  # fmt: skip
     frame = pd.concat([static, swept], ignore_index=True)
-    units = {"q_m": "1", "q_eq": "rad", "stiffness": "Nm/rad", "stable": "bool", "branch": "origin|positive|negative",
-             "sweep": "static|down|up", "step": "1", "jumped": "bool"}
+    units = {
+        "q_m": "1",
+        "q_eq": "rad",
+        "stiffness": "Nm/rad",
+        "stable": "bool",
+        "branch": "origin|positive|negative",
+        "sweep": "static|down|up",
+        "step": "1",
+        "jumped": "bool",
+    }
     return Table(frame, units, "equilibria of the exact composite model; quasi-static slider sweeps down then up")
 
 
@@ -453,16 +524,24 @@ def _datasheet_table(s) -> Table:
     ]
     frame = pd.DataFrame(rows, columns=["quantity", "value", "unit"])
     frame["available"] = np.isfinite(frame["value"])
-    return Table(frame, {"quantity": "", "value": "see unit", "unit": "", "available": "bool"},
-                 "actuator datasheet after Grioli et al. 2015 (value NaN where not available)")
+    return Table(
+        frame,
+        {"quantity": "", "value": "see unit", "unit": "", "available": "bool"},
+        "actuator datasheet after Grioli et al. 2015 (value NaN where not available)",
+    )
 
 
 def _datasheet_curves(s) -> Table:
     QM, Q = np.meshgrid(s.q_m_settings, s.q, indexing="ij")
-    frame = pd.DataFrame({"q_m": QM.ravel(), "q": Q.ravel(), "torque": np.asarray(s.torque).ravel(), "hold_force": np.asarray(s.hold_force).ravel()})
+    frame = pd.DataFrame(
+        {"q_m": QM.ravel(), "q": Q.ravel(), "torque": np.asarray(s.torque).ravel(), "hold_force": np.asarray(s.hold_force).ravel()}
+    )
     frame["converged"] = np.isfinite(frame["torque"])
-    return Table(frame, {"q_m": "1", "q": "rad", "torque": "Nm", "hold_force": "N", "converged": "bool"},
-                 "datasheet torque-deflection and holding motor force at the chosen slider settings")
+    return Table(
+        frame,
+        {"q_m": "1", "q": "rad", "torque": "Nm", "hold_force": "N", "converged": "bool"},
+        "datasheet torque-deflection and holding motor force at the chosen slider settings",
+    )
 
 
 def _switch_points(sweep) -> tuple[float, float]:
@@ -483,7 +562,9 @@ def _mechanism_metrics(f, eq, sweep, s, p, c, k_exact) -> list[Metric]:
         Metric("k_II3_printed", float(cf.k_II3(c)), "Nm/rad^3", "cam cubic coefficient as printed in (26)"),
         Metric("k_II3_corrected", k_II3_energy(c), "Nm/rad^3", "energy-consistent cam cubic coefficient (docs/paper-notes.md)"),
         Metric("k_I1_at_0_printed", float(cf.k_I1(0.0, p)), "Nm/rad", "(23) at q_m = 0"),
-        Metric("k_I1_at_0_beam_column", float(k_I1_beam_column(0.0, p)), "Nm/rad", "exact leaf slope at q_m = 0 with the tension's stiffening"),
+        Metric(
+            "k_I1_at_0_beam_column", float(k_I1_beam_column(0.0, p)), "Nm/rad", "exact leaf slope at q_m = 0 with the tension's stiffening"
+        ),
         Metric("k_total_min", s.k_total_min, "Nm/rad", "exact k_a(0, 0)"),
         Metric("k_total_max", float(k_exact[-1]), "Nm/rad", "exact k_a(0, q_m_max)"),
         Metric("q_eq_max", eq.q_eq_max, "rad", "largest stable equilibrium deflection over the slider range"),
@@ -517,10 +598,18 @@ def _mechanism_notes(eq, sweep, s, p) -> list[str]:
     if eq.q_m0_exact is None:
         notes.append("The exact origin never loses stability on the modelled slider range.")
     else:
-        notes.append(f"The exact origin loses stability below q_m0 = {eq.q_m0_exact:.4f}; largest stable deflection {np.degrees(eq.q_eq_max):.1f} deg.")
+        notes.append(
+            f"The exact origin loses stability below q_m0 = {eq.q_m0_exact:.4f}; largest stable deflection {np.degrees(eq.q_eq_max):.1f} deg."
+        )
     if np.isfinite(leave):
-        notes.append(f"Sweeping the slider down the joint leaves the origin at q_m = {leave:.3f}"
-                     + (f" and is back at it at q_m = {back:.3f} sweeping up (hysteresis {back - leave:.3f})." if np.isfinite(back) else " and does not return on the way up."))
+        notes.append(
+            f"Sweeping the slider down the joint leaves the origin at q_m = {leave:.3f}"
+            + (
+                f" and is back at it at q_m = {back:.3f} sweeping up (hysteresis {back - leave:.3f})."
+                if np.isfinite(back)
+                else " and does not return on the way up."
+            )
+        )
     return notes
 
 
@@ -569,25 +658,76 @@ def dynamics(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutpu
     task_frame = pd.concat([pd.DataFrame(task_columns(stance)), pd.DataFrame(task_columns(swing.series))], ignore_index=True)
     sea_frame = pd.DataFrame(sea_stability_columns(sea))
     tables = {
-        "step": Table(step_frame, {"actuator": "vsa|sea|pnsa", "t": "s", "q": "rad", "q_m": "1 (pnsa) or rad (vsa, sea motor)",
-                                   "equilibrium": "rad", "stiffness": "1/s^2 (vsa, sea) or Nm/rad (pnsa)", "equilibrium_found": "bool"},
-                      "step responses to a desired equilibrium and stiffness (9), (14) and a PNSA slider step"),
-        "sea_stability": Table(sea_frame, {"alpha": "1/s", "beta": "1/s", "k0": "1/s^2", "case": "free|contact", "k_max_computed": "1/s^2",
-                                           "k_max_printed": "1/s^2", "rel_error": "1"},
-                               "largest stable SEA desired stiffness: eigenvalues vs the printed (15), (16)"),
-        "tasks": Table(task_frame, {"task": "stance|swing", "t": "s", "q_m": "1", "q": "rad", "stiffness_estimate": "Nm/rad",
-                                    "stiffness_valid": "bool", "motor_force": "N", "power": "W", "torque": "Nm", "power_mechanical": "W"},
-                       "knee tasks on the exact PNSA; power is electrical through the drive efficiency"),
+        "step": Table(
+            step_frame,
+            {
+                "actuator": "vsa|sea|pnsa",
+                "t": "s",
+                "q": "rad",
+                "q_m": "1 (pnsa) or rad (vsa, sea motor)",
+                "equilibrium": "rad",
+                "stiffness": "1/s^2 (vsa, sea) or Nm/rad (pnsa)",
+                "equilibrium_found": "bool",
+            },
+            "step responses to a desired equilibrium and stiffness (9), (14) and a PNSA slider step",
+        ),
+        "sea_stability": Table(
+            sea_frame,
+            {
+                "alpha": "1/s",
+                "beta": "1/s",
+                "k0": "1/s^2",
+                "case": "free|contact",
+                "k_max_computed": "1/s^2",
+                "k_max_printed": "1/s^2",
+                "rel_error": "1",
+            },
+            "largest stable SEA desired stiffness: eigenvalues vs the printed (15), (16)",
+        ),
+        "tasks": Table(
+            task_frame,
+            {
+                "task": "stance|swing",
+                "t": "s",
+                "q_m": "1",
+                "q": "rad",
+                "stiffness_estimate": "Nm/rad",
+                "stiffness_valid": "bool",
+                "motor_force": "N",
+                "power": "W",
+                "torque": "Nm",
+                "power_mechanical": "W",
+            },
+            "knee tasks on the exact PNSA; power is electrical through the drive efficiency",
+        ),
     }
     free = (st.alpha, st.beta, st.k_0)
     tables["reproduction"] = reproduction_table(
         [
-            PaperValue("Braun 2018, (15)", "largest stable SEA stiffness, free motion", float(sea_bound_free(*free)),
-                       sea_stability.k_max_free(*free), "1/s^2", f"eigenvalues at alpha={st.alpha:g}, beta={st.beta:g}, k0={st.k_0:g}"),
-            PaperValue("Braun 2018, (16)", "largest stable SEA stiffness, passive contact", float(sea_bound_contact(*free)),
-                       sea_stability.k_max_contact(*free), "1/s^2", "passivity of the port impedance"),
-            PaperValue("Braun 2018, Fig. 8(b)", "largest knee flexion in the swing task", float(np.radians(60.0)), km.swing_max_flexion, "rad",
-                       "loads and slider speed not given: shape, not the paper's number"),
+            PaperValue(
+                "Braun 2018, (15)",
+                "largest stable SEA stiffness, free motion",
+                float(sea_bound_free(*free)),
+                sea_stability.k_max_free(*free),
+                "1/s^2",
+                f"eigenvalues at alpha={st.alpha:g}, beta={st.beta:g}, k0={st.k_0:g}",
+            ),
+            PaperValue(
+                "Braun 2018, (16)",
+                "largest stable SEA stiffness, passive contact",
+                float(sea_bound_contact(*free)),
+                sea_stability.k_max_contact(*free),
+                "1/s^2",
+                "passivity of the port impedance",
+            ),
+            PaperValue(
+                "Braun 2018, Fig. 8(b)",
+                "largest knee flexion in the swing task",
+                float(np.radians(60.0)),
+                km.swing_max_flexion,
+                "rad",
+                "loads and slider speed not given: shape, not the paper's number",
+            ),
             PaperValue("Braun 2018, Fig. 7(d)", "peak electrical power, stance", 3.0, km.stance_peak_power, "W", "loads not given"),
             PaperValue("Braun 2018, Fig. 8(d)", "peak electrical power, swing", 15.0, km.swing_peak_power, "W", "loads not given"),
         ]
@@ -610,7 +750,8 @@ def dynamics(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutpu
     notes = [
         f"Stance: load {d.stance.mass:g} kg at {d.stance.com_distance:g} m plus {d.stance.extra_moment:g} Nm; swing: shank {d.swing.mass:g} kg at "
         f"{d.swing.com_distance:g} m, thigh {np.degrees(d.swing.thigh_angle):.0f} deg forward. The paper gives none of these: compare shapes.",
-        f"The printed SEA bounds agree with the eigenvalue computation to {max(km.sea_bound_max_rel_error_free, km.sea_bound_max_rel_error_contact):.1e} (relative, whole grid).",
+        "The printed SEA bounds agree with the eigenvalue computation to "
+        f"{max(km.sea_bound_max_rel_error_free, km.sea_bound_max_rel_error_contact):.1e} (relative, whole grid).",
     ]
     return StageOutput(tables=tables, metrics=metrics, notes=notes)
 
@@ -665,9 +806,16 @@ def codesign(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutpu
         for r in comp.results:
             for i in range(robot.n):
                 fitted = (r.trajectory, r.design) == ("initial", "none")
-                rows.append(PaperValue("Schmit 2012, Table 2", f"mean |u{i + 1}|, {r.design} spring, {r.trajectory} trajectory",
-                                       TABLE2[(r.trajectory, r.design)][i], float(r.mean_abs_u[i]), "Nm",
-                                       "fitted (arm masses)" if fitted else "prediction"))
+                rows.append(
+                    PaperValue(
+                        "Schmit 2012, Table 2",
+                        f"mean |u{i + 1}|, {r.design} spring, {r.trajectory} trajectory",
+                        TABLE2[(r.trajectory, r.design)][i],
+                        float(r.mean_abs_u[i]),
+                        "Nm",
+                        "fitted (arm masses)" if fitted else "prediction",
+                    )
+                )
     tables["reproduction"] = reproduction_table(rows)
     if cd.compare_with_table2:
         paper = tables["table2"].frame
@@ -707,57 +855,145 @@ def _codesign_tables(comp, robot, sweep, constrained, windows, task) -> dict[str
                 "design": r.design, "trajectory": r.trajectory, "joint": i + 1, "q": r.q_profile[i], "w": r.w_profile[i],
                 "stiffness": r.stiffness_profile[i],
             }))  # fmt: skip
-            table2.append({"design": r.design, "trajectory": r.trajectory, "joint": i + 1, "mean_abs_u": float(r.mean_abs_u[i]),
-                           "paper_mean_abs_u": np.nan, "has_paper_value": False})
+            table2.append(
+                {
+                    "design": r.design,
+                    "trajectory": r.trajectory,
+                    "joint": i + 1,
+                    "mean_abs_u": float(r.mean_abs_u[i]),
+                    "paper_mean_abs_u": np.nan,
+                    "has_paper_value": False,
+                }
+            )
         X = np.asarray(r.X, float).reshape(robot.n, -1)
         for i in range(robot.n):
-            nodes.append(pd.DataFrame({"design": r.design, "trajectory": r.trajectory, "vector": "X", "joint": i + 1,
-                                       "index": np.arange(X.shape[1]), "value": X[i]}))
+            nodes.append(
+                pd.DataFrame(
+                    {
+                        "design": r.design,
+                        "trajectory": r.trajectory,
+                        "vector": "X",
+                        "joint": i + 1,
+                        "index": np.arange(X.shape[1]),
+                        "value": X[i],
+                    }
+                )
+            )
         Y = np.asarray(r.Y, float).reshape(robot.n, -1) if np.size(r.Y) else np.zeros((robot.n, 0))
         for i in range(robot.n):
-            nodes.append(pd.DataFrame({"design": r.design, "trajectory": r.trajectory, "vector": "Y", "joint": i + 1,
-                                       "index": np.arange(Y.shape[1]), "value": Y[i]}))
+            nodes.append(
+                pd.DataFrame(
+                    {
+                        "design": r.design,
+                        "trajectory": r.trajectory,
+                        "vector": "Y",
+                        "joint": i + 1,
+                        "index": np.arange(Y.shape[1]),
+                        "value": Y[i],
+                    }
+                )
+            )
     lam = pd.concat(
         [pd.DataFrame({"lambda": l, "q": sweep.q_profile, "w": sweep.w_profile[k], "stiffness": sweep.stiffness_profile[k],
                        "C11": sweep.C11[k], "curvature": sweep.curvature[k], "joint": sweep.joint + 1})
          for k, l in enumerate(sweep.lambdas)], ignore_index=True,
     )  # fmt: skip
     tables = {
-        "trajectory": Table(pd.concat(traj, ignore_index=True),
-                            {"design": "none|linear|nonlinear", "trajectory": "initial|optimal", "t": "s", "joint": "1", "q": "rad",
-                             "qd": "rad/s", "qdd": "rad/s^2", "u0": "Nm", "w": "Nm", "u": "Nm"},
-                            "joint trajectories and torques: u0 (12) without springs, w the spring torque, u = u0 - w (13)"),
-        "springs": Table(pd.concat(springs, ignore_index=True),
-                         {"design": "none|linear|nonlinear", "trajectory": "initial|optimal", "joint": "1", "q": "rad", "w": "Nm",
-                          "stiffness": "Nm/rad"}, "spring torque profiles w_i(q_i) and stiffness -dw/dq"),
-        "nodes": Table(pd.concat(nodes, ignore_index=True),
-                       {"design": "", "trajectory": "", "vector": "X (32) | Y (25)", "joint": "1", "index": "1",
-                        "value": "rad, rad (v dt) for X; Nm for Y"}, "trajectory nodes X and spring nodes Y of each design"),
-        "table2": Table(pd.DataFrame(table2), {"design": "", "trajectory": "", "joint": "1", "mean_abs_u": "Nm", "paper_mean_abs_u": "Nm",
-                                               "has_paper_value": "bool"}, "Table 2: mean |u_i| per design, beside the paper's"),
-        "lambda_sweep": Table(lam, {"lambda": "s rad^4", "q": "rad", "w": "Nm", "stiffness": "Nm/rad", "C11": "N^2 m^2 s",
-                                    "curvature": "N^2 m^2 rad^-4", "joint": "1"}, "Fig. 6: the first spring for several lambda"),
+        "trajectory": Table(
+            pd.concat(traj, ignore_index=True),
+            {
+                "design": "none|linear|nonlinear",
+                "trajectory": "initial|optimal",
+                "t": "s",
+                "joint": "1",
+                "q": "rad",
+                "qd": "rad/s",
+                "qdd": "rad/s^2",
+                "u0": "Nm",
+                "w": "Nm",
+                "u": "Nm",
+            },
+            "joint trajectories and torques: u0 (12) without springs, w the spring torque, u = u0 - w (13)",
+        ),
+        "springs": Table(
+            pd.concat(springs, ignore_index=True),
+            {
+                "design": "none|linear|nonlinear",
+                "trajectory": "initial|optimal",
+                "joint": "1",
+                "q": "rad",
+                "w": "Nm",
+                "stiffness": "Nm/rad",
+            },
+            "spring torque profiles w_i(q_i) and stiffness -dw/dq",
+        ),
+        "nodes": Table(
+            pd.concat(nodes, ignore_index=True),
+            {
+                "design": "",
+                "trajectory": "",
+                "vector": "X (32) | Y (25)",
+                "joint": "1",
+                "index": "1",
+                "value": "rad, rad (v dt) for X; Nm for Y",
+            },
+            "trajectory nodes X and spring nodes Y of each design",
+        ),
+        "table2": Table(
+            pd.DataFrame(table2),
+            {"design": "", "trajectory": "", "joint": "1", "mean_abs_u": "Nm", "paper_mean_abs_u": "Nm", "has_paper_value": "bool"},
+            "Table 2: mean |u_i| per design, beside the paper's",
+        ),
+        "lambda_sweep": Table(
+            lam,
+            {
+                "lambda": "s rad^4",
+                "q": "rad",
+                "w": "Nm",
+                "stiffness": "Nm/rad",
+                "C11": "N^2 m^2 s",
+                "curvature": "N^2 m^2 rad^-4",
+                "joint": "1",
+            },
+            "Fig. 6: the first spring for several lambda",
+        ),
     }
     if constrained is not None:
         c = constrained
         tables["constrained_spring"] = Table(
             pd.DataFrame({"q": c.q_profile, "w": c.w_profile, "stiffness": c.stiffness_profile, "w_unconstrained": c.w_unconstrained}),
-            {"q": "rad", "w": "Nm", "stiffness": "Nm/rad", "w_unconstrained": "Nm"}, "Fig. 7: spring with stiffness lower bounds")
+            {"q": "rad", "w": "Nm", "stiffness": "Nm/rad", "w_unconstrained": "Nm"},
+            "Fig. 7: spring with stiffness lower bounds",
+        )
         tables["stiffness_points"] = Table(
-            pd.DataFrame({"q": c.points, "k_min": c.k_min, "stiffness": c.stiffness_at_points,
-                          "stiffness_unconstrained": c.unconstrained_stiffness_at_points, "active": c.active,
-                          "w": np.interp(c.points, c.q_profile, c.w_profile)}),
+            pd.DataFrame(
+                {
+                    "q": c.points,
+                    "k_min": c.k_min,
+                    "stiffness": c.stiffness_at_points,
+                    "stiffness_unconstrained": c.unconstrained_stiffness_at_points,
+                    "active": c.active,
+                    "w": np.interp(c.points, c.q_profile, c.w_profile),
+                }
+            ),
             {"q": "rad", "k_min": "Nm/rad", "stiffness": "Nm/rad", "stiffness_unconstrained": "Nm/rad", "active": "bool", "w": "Nm"},
-            "Fig. 7: the constrained points, active or not")
-    waypoints = pd.DataFrame([{"name": w.name, "t1": w.t[0], "t2": w.t[1], "x": w.position[0], "y": w.position[1], "z": w.position[2]}
-                              for w in task.waypoints])
+            "Fig. 7: the constrained points, active or not",
+        )
+    waypoints = pd.DataFrame(
+        [{"name": w.name, "t1": w.t[0], "t2": w.t[1], "x": w.position[0], "y": w.position[1], "z": w.position[2]} for w in task.waypoints]
+    )
     tables["waypoints"] = Table(waypoints, {"name": "", "t1": "s", "t2": "s", "x": "m", "y": "m", "z": "m"}, "Table 1: stop windows")
     paths = []
     for r in comp.results:
         xyz = robot.forward_kinematics(r.q)
-        paths.append(pd.DataFrame({"design": r.design, "trajectory": r.trajectory, "t": r.t, "x": xyz[:, 0], "y": xyz[:, 1], "z": xyz[:, 2]}))
-    tables["path"] = Table(pd.concat(paths, ignore_index=True), {"design": "", "trajectory": "", "t": "s", "x": "m", "y": "m", "z": "m"},
-                           "end-effector path (Fig. 4)")
+        paths.append(
+            pd.DataFrame({"design": r.design, "trajectory": r.trajectory, "t": r.t, "x": xyz[:, 0], "y": xyz[:, 1], "z": xyz[:, 2]})
+        )
+    tables["path"] = Table(
+        pd.concat(paths, ignore_index=True),
+        {"design": "", "trajectory": "", "t": "s", "x": "m", "y": "m", "z": "m"},
+        "end-effector path (Fig. 4)",
+    )
     return tables
 
 
@@ -782,14 +1018,32 @@ def _codesign_metrics(comp, robot, windows, task, constrained) -> list[Metric]:
         if r.trajectory == "optimal":
             metrics.append(Metric(f"multistart_spread_{r.design}", r.spread, "N^2 m^2 s", "max - min final cost over the starts"))
             metrics.append(Metric(f"converged_{r.design}", float(r.converged), "bool", "SQP reported success"))
-    metrics.append(Metric("max_stop_violation", max(_stop_violation(r, robot, windows) for r in comp.results), "m",
-                          "largest end-effector distance from a waypoint inside its window"))
-    metrics.append(Metric("saving_nonlinear_optimal", 1 - comp.get("optimal", "nonlinear").C11 / comp.get("initial", "none").C11, "1",
-                          "relative cost saving of the co-designed nonlinear spring"))
+    metrics.append(
+        Metric(
+            "max_stop_violation",
+            max(_stop_violation(r, robot, windows) for r in comp.results),
+            "m",
+            "largest end-effector distance from a waypoint inside its window",
+        )
+    )
+    metrics.append(
+        Metric(
+            "saving_nonlinear_optimal",
+            1 - comp.get("optimal", "nonlinear").C11 / comp.get("initial", "none").C11,
+            "1",
+            "relative cost saving of the co-designed nonlinear spring",
+        )
+    )
     if constrained is not None:
         metrics.append(Metric("active_stiffness_constraints", float(np.sum(constrained.active)), "1", "Fig. 7: active bounds"))
-        metrics.append(Metric("constrained_min_stiffness_margin", float(np.min(constrained.stiffness_at_points - constrained.k_min)), "Nm/rad",
-                              "smallest stiffness minus bound at the points (>= 0)"))
+        metrics.append(
+            Metric(
+                "constrained_min_stiffness_margin",
+                float(np.min(constrained.stiffness_at_points - constrained.k_min)),
+                "Nm/rad",
+                "smallest stiffness minus bound at the points (>= 0)",
+            )
+        )
     return metrics
 
 
@@ -846,40 +1100,81 @@ def spool(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
         w = w_of(q)
         n = settings.reduction_ratio
         c = shift_constant(w, margin=settings.shift_margin)
-        spring = spring_for_max_radius(n * q, (c - w) / n, settings.anchor_distance, settings.max_radius, joint=name,
-                                       x_0=settings.pre_extension, gear=n, n_points=sp.outline_points)
+        spring = spring_for_max_radius(
+            n * q,
+            (c - w) / n,
+            settings.anchor_distance,
+            settings.max_radius,
+            joint=name,
+            x_0=settings.pre_extension,
+            gear=n,
+            n_points=sp.outline_points,
+        )
         pair = synthesize_pair(q, w, spring, n=n, joint=name, c=c, n_points=sp.outline_points)
         q_check = np.linspace(q_lo, q_hi, sp.check_points)
         check = check_pair(pair, q_check, w_of(q_check))
         peak = float(np.max(np.abs(check.w_target)))
         for label, s in (("variable", pair.spool1), ("constant", pair.spool2)):
-            profiles.append(pd.DataFrame({"joint": name, "spool": label, "phi": s.phi, "radius": s.radius, "x": s.x, "y": s.y,
-                                          "elongation": s.elongation, "force": s.force}))
+            profiles.append(
+                pd.DataFrame(
+                    {
+                        "joint": name,
+                        "spool": label,
+                        "phi": s.phi,
+                        "radius": s.radius,
+                        "x": s.x,
+                        "y": s.y,
+                        "elongation": s.elongation,
+                        "force": s.force,
+                    }
+                )
+            )
             files[f"{name}_{label}.dxf"] = cad.dxf_text(cad.spool_dxf(s.outline_x, s.outline_y, units="mm")).encode()
             files[f"{name}_{label}.svg"] = cad.spool_svg(s.outline_x, s.outline_y, units="mm").encode()
-        validation.append(pd.DataFrame({"joint": name, "q": check.q, "target_torque": check.w_target, "realised_torque": check.w_realised,
-                                        "energy_torque": check.w_energy}))
+        validation.append(
+            pd.DataFrame(
+                {
+                    "joint": name,
+                    "q": check.q,
+                    "target_torque": check.w_target,
+                    "realised_torque": check.w_realised,
+                    "energy_torque": check.w_energy,
+                }
+            )
+        )
         radii = np.concatenate([np.hypot(s.outline_x, s.outline_y) for s in (pair.spool1, pair.spool2)])
         metrics += [
             Metric(f"max_radius_{name}", float(radii.max()), "m", "largest radius of the pair's outlines"),
-            Metric(f"min_radius_{name}", float(np.min([pair.spool1.radius.min(), pair.spool2.radius.min()])), "m", "smallest contact radius"),
+            Metric(
+                f"min_radius_{name}", float(np.min([pair.spool1.radius.min(), pair.spool2.radius.min()])), "m", "smallest contact radius"
+            ),
             Metric(f"torque_error_max_{name}", check.max_rel_error, "1", "max |realised - target| / peak |target| (forward model)"),
             Metric(f"torque_error_rms_{name}", check.rms_rel_error, "1", "RMS error relative to the peak"),
-            Metric(f"spring_elongation_max_{name}", float(max(pair.spool1.elongation.max(), pair.spool2.elongation.max())), "m",
-                   "largest extension of the linear spring beyond its pre-extension"),
+            Metric(
+                f"spring_elongation_max_{name}",
+                float(max(pair.spool1.elongation.max(), pair.spool2.elongation.max())),
+                "m",
+                "largest extension of the linear spring beyond its pre-extension",
+            ),
             Metric(f"spring_stiffness_{name}", spring.k_s, "N/m", "linear spring chosen for the target size"),
             Metric(f"shift_{name}", c, "Nm", "constant torque of the counter spool (S13)"),
         ]
-        notes.append(f"{name}: q in [{q_lo:.3f}, {q_hi:.3f}] rad, n = {n:g}, k_s = {spring.k_s:.4g} N/m, pre-extension "
-                     f"{settings.pre_extension * 1e3:.0f} mm; radius {radii.min() * 1e3:.1f}-{radii.max() * 1e3:.1f} mm; forward torque "
-                     f"error {100 * check.max_rel_error:.3g} % of the {peak:.3g} Nm peak.")
+        notes.append(
+            f"{name}: q in [{q_lo:.3f}, {q_hi:.3f}] rad, n = {n:g}, k_s = {spring.k_s:.4g} N/m, pre-extension "
+            f"{settings.pre_extension * 1e3:.0f} mm; radius {radii.min() * 1e3:.1f}-{radii.max() * 1e3:.1f} mm; forward torque "
+            f"error {100 * check.max_rel_error:.3g} % of the {peak:.3g} Nm peak."
+        )
         tick(i + 1, robot.n)
     tables = {
-        "profiles": Table(pd.concat(profiles, ignore_index=True),
-                          {"joint": "", "spool": "variable|constant", "phi": "rad", "radius": "m", "x": "m", "y": "m", "elongation": "m",
-                           "force": "N"}, "spool contact curves: polar angle, radius, body-frame point, spring extension and force"),
-        "validation": Table(pd.concat(validation, ignore_index=True),
-                            {"joint": "", "q": "rad", "target_torque": "Nm", "realised_torque": "Nm", "energy_torque": "Nm"},
-                            "forward check: the pair's torque from the cable geometry against the designed spring"),
+        "profiles": Table(
+            pd.concat(profiles, ignore_index=True),
+            {"joint": "", "spool": "variable|constant", "phi": "rad", "radius": "m", "x": "m", "y": "m", "elongation": "m", "force": "N"},
+            "spool contact curves: polar angle, radius, body-frame point, spring extension and force",
+        ),
+        "validation": Table(
+            pd.concat(validation, ignore_index=True),
+            {"joint": "", "q": "rad", "target_torque": "Nm", "realised_torque": "Nm", "energy_torque": "Nm"},
+            "forward check: the pair's torque from the cable geometry against the designed spring",
+        ),
     }
     return StageOutput(tables=tables, metrics=metrics, notes=notes, files=files)

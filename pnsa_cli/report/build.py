@@ -85,7 +85,13 @@ def report_html(run_dir: Path) -> str:
         )
         parts.append(_table_html(frame))
     stage_rows = [
-        {"stage": n, "status": s.get("status"), "cache": s.get("cache", ""), "seconds": s.get("seconds", float("nan")), "why": s.get("explain", "")}
+        {
+            "stage": n,
+            "status": s.get("status"),
+            "cache": s.get("cache", ""),
+            "seconds": s.get("seconds", float("nan")),
+            "why": s.get("explain", ""),
+        }
         for n, s in man.get("stages", {}).items()
     ]
     if stage_rows:
@@ -118,9 +124,12 @@ def report_html(run_dir: Path) -> str:
         parts.append("<h2>Metrics</h2>" + _table_html(metrics[["stage", "metric", "value", "unit", "description"]]))
     if man.get("error"):
         err = man["error"]
-        parts.append(f"<h2 class='failed'>Error</h2><p>stage {html.escape(str(err.get('stage')))}: {html.escape(err.get('message', ''))}</p>")
+        parts.append(
+            f"<h2 class='failed'>Error</h2><p>stage {html.escape(str(err.get('stage')))}: {html.escape(err.get('message', ''))}</p>"
+        )
     parts.append("<h2>Resolved spec</h2><pre>" + html.escape(spec_text) + "</pre>")
-    return f"<!doctype html><html><head><meta charset='utf-8'><title>pnsa {html.escape(man['run_id'])}</title><style>{_CSS}</style></head><body>{''.join(parts)}</body></html>"
+    head = f"<meta charset='utf-8'><title>pnsa {html.escape(man['run_id'])}</title><style>{_CSS}</style>"
+    return f"<!doctype html><html><head>{head}</head><body>{''.join(parts)}</body></html>"
 
 
 def reproduction_rows(run_dirs: list[Path]) -> pd.DataFrame:

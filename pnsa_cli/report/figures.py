@@ -97,8 +97,14 @@ def _family_axes(ax, frame, model, mechanism, ls, label_prefix, cmap=plt.cm.viri
     levels = sorted(sel.q_m.unique())
     for i, (s, grp) in enumerate(sel.groupby("q_m", sort=True)):
         color = cmap(i / max(1, len(levels) - 1))
-        ax.plot(np.degrees(grp.q), grp.torque, color=color, ls=ls, lw=1.4 if ls == "-" else 1.0,
-                label=f"{label_prefix}$q_m$ = {s:.2f}" if label else None)
+        ax.plot(
+            np.degrees(grp.q),
+            grp.torque,
+            color=color,
+            ls=ls,
+            lw=1.4 if ls == "-" else 1.0,
+            label=f"{label_prefix}$q_m$ = {s:.2f}" if label else None,
+        )
 
 
 def mechanism_figures(out: StageOutput, spec) -> dict[str, Figure]:
@@ -160,8 +166,10 @@ def mechanism_figures(out: StageOutput, spec) -> dict[str, Figure]:
     eq = out.tables["equilibria"].frame
     fig, ax = _figure()
     static = eq[eq.sweep == "static"]
-    for stable, style in ((True, dict(ls="none", marker="o", ms=3, color="k", label="stable")),
-                          (False, dict(ls="none", marker="o", ms=3, mfc="none", color="0.5", label="unstable"))):
+    for stable, style in (
+        (True, dict(ls="none", marker="o", ms=3, color="k", label="stable")),
+        (False, dict(ls="none", marker="o", ms=3, mfc="none", color="0.5", label="unstable")),
+    ):
         sel = static[static.stable == stable]
         ax.plot(sel.q_m, np.degrees(sel.q_eq), **style)
     for name, color in (("down", "tab:blue"), ("up", "tab:red")):
@@ -232,8 +240,10 @@ def dynamics_figures(out: StageOutput, spec) -> dict[str, Figure]:
     figs["sea_stability"] = fig
 
     tk = out.tables["tasks"].frame
-    for task, title, name in (("stance", "Fig. 7 analogue: stabilisation (stance) task", "fig7_stance"),
-                              ("swing", "Fig. 8 analogue: swing task", "fig8_swing")):
+    for task, title, name in (
+        ("stance", "Fig. 7 analogue: stabilisation (stance) task", "fig7_stance"),
+        ("swing", "Fig. 8 analogue: swing task", "fig8_swing"),
+    ):
         sel = tk[tk.task == task]
         fig = Figure(figsize=(9.6, 6.0), layout="constrained")
         axes = fig.subplots(2, 2)
@@ -322,8 +332,11 @@ def codesign_figures(out: StageOutput, spec) -> dict[str, Figure]:
     fig, ax = _figure()
     for i, (value, grp) in enumerate(lam.groupby("lambda", sort=True)):
         ax.plot(np.degrees(grp.q), -grp.w, color=plt.cm.viridis(i / max(1, lam["lambda"].nunique() - 1)), label=f"$\\lambda$ = {value:g}")
-    ax.set(xlabel=f"$q_{int(lam.joint.iloc[0])}$ [deg]", ylabel="restoring torque -w [Nm]",
-           title="Fig. 6: nonlinearity tuned by the curvature penalty")
+    ax.set(
+        xlabel=f"$q_{int(lam.joint.iloc[0])}$ [deg]",
+        ylabel="restoring torque -w [Nm]",
+        title="Fig. 6: nonlinearity tuned by the curvature penalty",
+    )
     ax.legend(fontsize=8)
     figs["fig6_lambda"] = fig
 
@@ -349,7 +362,11 @@ def codesign_figures(out: StageOutput, spec) -> dict[str, Figure]:
     axes = np.atleast_1d(fig.subplots(1, len(joints)))
     labels = [f"{d}\n{t}" for t in ("initial", "optimal") for d in ("none", "linear", "nonlinear")]
     for ax, j in zip(axes, joints, strict=True):
-        sel = t2[t2.joint == j].set_index(["trajectory", "design"]).loc[[(t, d) for t in ("initial", "optimal") for d in ("none", "linear", "nonlinear")]]
+        sel = (
+            t2[t2.joint == j]
+            .set_index(["trajectory", "design"])
+            .loc[[(t, d) for t in ("initial", "optimal") for d in ("none", "linear", "nonlinear")]]
+        )
         x = np.arange(len(sel))
         ax.bar(x - 0.2, sel.mean_abs_u, 0.4, label="pnsa", color="tab:red")
         if sel.has_paper_value.all():

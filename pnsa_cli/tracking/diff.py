@@ -45,8 +45,16 @@ def _close(a: float, b: float, rtol: float, atol: float) -> bool:
 
 
 def diff_runs(run_a: Path, run_b: Path, rtol: float = 1e-9, atol: float = 0.0) -> RunDiff:
-    ma = store.read_metrics(run_a / "metrics.parquet") if (run_a / "metrics.parquet").is_file() else pd.DataFrame(columns=["stage", "metric", "value", "unit"])
-    mb = store.read_metrics(run_b / "metrics.parquet") if (run_b / "metrics.parquet").is_file() else pd.DataFrame(columns=["stage", "metric", "value", "unit"])
+    ma = (
+        store.read_metrics(run_a / "metrics.parquet")
+        if (run_a / "metrics.parquet").is_file()
+        else pd.DataFrame(columns=["stage", "metric", "value", "unit"])
+    )
+    mb = (
+        store.read_metrics(run_b / "metrics.parquet")
+        if (run_b / "metrics.parquet").is_file()
+        else pd.DataFrame(columns=["stage", "metric", "value", "unit"])
+    )
     merged = pd.merge(
         ma[["stage", "metric", "unit", "value"]].rename(columns={"value": "a"}),
         mb[["stage", "metric", "unit", "value"]].rename(columns={"value": "b", "unit": "unit_b"}),

@@ -46,7 +46,9 @@ def test_registry_and_bad_names():
         calibrate(PARAMS, [Unknown("a", 0.1, 0.0, 0.05)], [Target("q_m0", 0.6)])
     # log-slope of the analytic stiffness: (23) alone gives about -3 for small e
     r = evaluate_targets(dict(PARAMS, e=0.0, F_e0=0.0), [Target("stiffness_log_slope", -3.0)])[0]
-    k = cf.k_I1(np.linspace(0.6, 0.9, 7), cf.LeafParams(0.077, 200e9, 11.6e-12, 1360.0, 0.0, 0.03, 0.0)) + cf.k_II1(cf.CamParams(0.016, 0.006, 21900.0))
+    k = cf.k_I1(np.linspace(0.6, 0.9, 7), cf.LeafParams(0.077, 200e9, 11.6e-12, 1360.0, 0.0, 0.03, 0.0)) + cf.k_II1(
+        cf.CamParams(0.016, 0.006, 21900.0)
+    )
     assert np.all(k > 0) and r.achieved < -3.0  # the negative cam term steepens the power law
 
 

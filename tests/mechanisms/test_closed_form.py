@@ -23,7 +23,7 @@ def test_leaf_stiffness_term_is_a_cantilever_with_a_rigid_arm():
     EI = LEAF.E * LEAF.I
     for q_m in (0.0, 0.3, 0.6, 0.9):
         L = LEAF.L0 * (1 - q_m)
-        compliance, _ = quad(lambda x: (L + LEAF.e - x) ** 2 / EI, 0.0, L)
+        compliance, _ = quad(lambda x: (L + LEAF.e - x) ** 2 / EI, 0.0, L)  # noqa: B023 - used at once
         expected = LEAF.a * LEAF.F_e0 + LEAF.a**2 / compliance
         assert cf.k_I1(q_m, LEAF) == pytest.approx(expected, rel=1e-12)
 

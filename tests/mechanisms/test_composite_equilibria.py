@@ -8,7 +8,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pnsa_cli.mechanisms import equilibria as eqm
-from pnsa_cli.mechanisms.cam import cam_state
 from pnsa_cli.mechanisms.closed_form import CamParams, LeafParams, k_a0, k_II1, q_m0
 from pnsa_cli.mechanisms.composite import CompositeModel
 from pnsa_cli.mechanisms.leaf_spring import k_I1_beam_column

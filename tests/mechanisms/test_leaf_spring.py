@@ -145,7 +145,7 @@ def test_second_integrator_confirms_large_deflection_solution():
 
         def rhs(sig, y):
             th, m, x, yy = y
-            return [ell * m, ell * (-fy * np.cos(th) + fx * np.sin(th)), ell * np.cos(th), ell * np.sin(th)]
+            return [ell * m, ell * (-fy * np.cos(th) + fx * np.sin(th)), ell * np.cos(th), ell * np.sin(th)]  # noqa: B023 - used at once
 
         sol = solve_ivp(rhs, (0, 1), [0, m0, 0, 0], method="DOP853", rtol=1e-12, atol=1e-14)
         thL, mL, xL, yL = sol.y[:, -1]

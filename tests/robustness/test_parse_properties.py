@@ -16,7 +16,6 @@ import math
 from typing import Any
 
 import annotated_types as at
-import pytest
 import yaml
 from hypothesis import HealthCheck, given, reject, settings
 from hypothesis import strategies as st

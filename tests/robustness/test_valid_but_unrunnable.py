@@ -3,8 +3,6 @@ exit 2 with its field path; a numerical failure is a physical reason and where, 
 
 from __future__ import annotations
 
-import pytest
-
 from tests.conftest import run_main
 from tests.robustness.conftest import ALL_SPEC
 
