@@ -256,3 +256,25 @@ def test_qp_matches_enumeration_on_random_problems(seed, N, n_joints, m, lam):
     np.testing.assert_allclose(res.Y, ref.Y, rtol=0, atol=1e-6 * np.abs(ref.Y).max())
     assert np.array_equal(res.active_mask, ref.active_mask)
     np.testing.assert_allclose(res.multipliers, ref.multipliers, rtol=1e-5, atol=1e-8 * max(1.0, ref.multipliers.max()))
+
+
+def test_fig7_case_agrees_with_cvxpy():
+    """A third, independent solver: the same QP (63)-(75) posed in cvxpy (its default conic solver, not
+    OSQP's ADMM and not the paper's enumeration) gives the same spring and the same active set."""
+    import cvxpy as cp
+
+    grid, terms, cons = fig7_problem()
+    G = curvature_penalty(LAMBDA7, grid)
+    H = terms.K + G
+    H = 0.5 * (H + H.T)
+    Y = cp.Variable(H.shape[0])
+    # (60) up to the constant C0: 1/2 Y'(K + G)Y - Z'Y, subject to the stiffness rows A Y <= b
+    problem = cp.Problem(cp.Minimize(0.5 * cp.quad_form(Y, cp.psd_wrap(H)) - terms.Z @ Y), [cons.A @ Y <= cons.b])
+    problem.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12)
+    assert problem.status == cp.OPTIMAL
+    res = StiffnessConstrainedSprings.for_grid(grid, cons).solve_design(optimal_springs(terms, LAMBDA7))
+    # with 1e-12 gap and feasibility tolerances the interior point agrees to 2e-10 of the largest node
+    # value (measured); at Clarabel's default 1e-8 tolerances the weakly determined last node is off by 5e-6
+    np.testing.assert_allclose(res.Y, Y.value, rtol=0, atol=1e-8 * np.abs(res.Y).max())
+    eta = problem.constraints[0].dual_value
+    assert np.array_equal(res.active_mask, eta > 1e-6 * max(1.0, eta.max()))
