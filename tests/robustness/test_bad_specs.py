@@ -14,7 +14,6 @@ from pathlib import Path
 
 import pytest
 
-from pnsa_cli import spec as spec_mod
 from pnsa_cli.tracking import store
 from tests.conftest import REPO, run_main, run_subprocess
 
@@ -22,11 +21,6 @@ CORPUS = REPO / "tests" / "bad_specs"
 
 # Known bugs: a case that shows an open bug is listed here and runs as a strict xfail (drop it once fixed).
 KNOWN_BUGS: dict[str, str] = {}  # case -> open bug (none open: every case passes)
-
-# TODO(lead): the codesign/robot/task/spool sections are not merged yet; their cases run as soon as
-# spec.Spec has a `codesign` field, and are skipped (pending) until then.
-PENDING_PREFIXES = ("codesign-", "spool-")
-CODESIGN_MERGED = "codesign" in spec_mod.Spec.model_fields
 
 
 def _cases() -> list[str]:
@@ -37,8 +31,6 @@ def _params():
     params = []
     for name in _cases():
         marks = []
-        if name.startswith(PENDING_PREFIXES) and not CODESIGN_MERGED:
-            marks.append(pytest.mark.skip(reason="pending: codesign section not merged (TODO lead)"))
         if name in KNOWN_BUGS:
             marks.append(pytest.mark.xfail(strict=True, reason=KNOWN_BUGS[name]))
         params.append(pytest.param(name, marks=marks, id=name))
@@ -48,11 +40,7 @@ def _params():
 def expected_lines(name: str) -> list[str]:
     path = CORPUS / f"{name}.yaml"
     text = (CORPUS / f"{name}.expected").read_text(encoding="utf-8")
-    return [
-        line.replace("{spec}", str(path)).replace("{dir}", str(path.parent))
-        for line in text.splitlines()
-        if line and not line.startswith("#")
-    ]
+    return [line.replace("{spec}", str(path)).replace("{dir}", str(path.parent)) for line in text.splitlines() if line and not line.startswith("#")]
 
 
 def assert_lines(got: list[str], want: list[str]) -> None:
