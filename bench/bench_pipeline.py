@@ -20,7 +20,7 @@ from pnsa_cli.cli import load_spec  # noqa: E402
 from pnsa_cli.pipeline.runner import run_spec  # noqa: E402
 
 SPEC = ROOT / "specs" / "paper" / "braun2018-pnsa.yaml"
-REPEATS = 5
+REPEATS = 2  # a cold run of the full paper spec takes ~30 s
 
 
 def main() -> None:
