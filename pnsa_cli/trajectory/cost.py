@@ -32,6 +32,11 @@ from pnsa_cli.tolerances import TRAJ_REPORT_GAUSS_POINTS, TRAJ_REPORT_MIN_INTERV
 from pnsa_cli.trajectory.hermite_traj import TimeGrid, evaluate
 
 
+def mean_abs(u: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """(1/T) ∫ |u_i(t)| dt per joint (Table 2's measure) from samples u (S, n) and quadrature weights (S,) [s]."""
+    return (weights[:, None] * np.abs(u)).sum(axis=0) / weights.sum()
+
+
 @dataclass(frozen=True)
 class SpringOptions:
     """Which springs the cost designs at each X, on fixed spring ranges.
@@ -217,7 +222,7 @@ class TrajectoryCost:
             u0=u0,
             w=w,
             u=u,
-            mean_abs_u=(wts[:, None] * np.abs(u)).sum(axis=0) / wts.sum(),
+            mean_abs_u=mean_abs(u, wts),
         )
         self._last_X = X.copy()
         self._last = res
@@ -260,7 +265,7 @@ class TrajectoryCost:
             u0=u0,
             w=w,
             u=u,
-            mean_abs_u=(wts[:, None] * np.abs(u)).sum(axis=0) / wts.sum(),
+            mean_abs_u=mean_abs(u, wts),
         )
 
     def __call__(self, X: np.ndarray) -> float:

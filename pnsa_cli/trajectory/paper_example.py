@@ -26,6 +26,7 @@ from pnsa_cli.robot.arm_urdf import ArmParameters, cylinder_inertia_about_com, s
 from pnsa_cli.robot.ik import inverse_kinematics
 from pnsa_cli.robot.model import Robot
 from pnsa_cli.tolerances import TRAJ_REPORT_GAUSS_POINTS, TRAJ_REPORT_MIN_INTERVALS
+from pnsa_cli.trajectory.cost import mean_abs
 from pnsa_cli.trajectory.hermite_traj import StopWindow, evaluate, time_grid
 from pnsa_cli.trajectory.initial import initial_trajectory
 
@@ -66,11 +67,6 @@ DEFAULT_ARM = ArmParameters(
     q_lower=(-np.pi, -np.pi / 2, -np.pi),
     q_upper=(np.pi, np.pi / 2, 0.0),
 )
-
-
-def mean_abs(u: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    """(1/T) ∫ |u_i(t)| dt per joint (Table 2's measure) from samples u (S, n) and quadrature weights (S,) [s]."""
-    return (weights[:, None] * np.abs(u)).sum(axis=0) / weights.sum()
 
 
 def table1_windows(robot: Robot, elbow: str = "up") -> list[StopWindow]:
