@@ -797,32 +797,25 @@ def codesign(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutpu
         names = [w.name for w in task.waypoints]
         points = [q_bar[names.index(n), jc] for n in sc_.at_waypoints]
         constrained = designs.constrained_spring(nl_cost, X_opt, points, k_min=sc_.k_min, joint=jc)
-    tables = _codesign_tables(comp, robot, sweep, constrained, windows, task)
+    from pnsa_cli.trajectory.paper_example import TABLE2
+
+    paper = TABLE2 if cd.compare_with_table2 else None  # only the paper's own task has Table 2 to compare with
+    tables = _codesign_tables(comp, robot, sweep, constrained, windows, task, paper)
     metrics = _codesign_metrics(comp, robot, windows, task, constrained)
-    rows = []
-    if cd.compare_with_table2:
-        from pnsa_cli.trajectory.paper_example import TABLE2
-
-        for r in comp.results:
-            for i in range(robot.n):
-                fitted = (r.trajectory, r.design) == ("initial", "none")
-                rows.append(
-                    PaperValue(
-                        "Schmit 2012, Table 2",
-                        f"mean |u{i + 1}|, {r.design} spring, {r.trajectory} trajectory",
-                        TABLE2[(r.trajectory, r.design)][i],
-                        float(r.mean_abs_u[i]),
-                        "Nm",
-                        "fitted (arm masses)" if fitted else "prediction",
-                    )
-                )
+    rows = [
+        PaperValue(
+            "Schmit 2012, Table 2",
+            f"mean |u{i + 1}|, {r.design} spring, {r.trajectory} trajectory",
+            paper[(r.trajectory, r.design)][i],
+            float(r.mean_abs_u[i]),
+            "Nm",
+            "fitted (arm masses)" if (r.trajectory, r.design) == ("initial", "none") else "prediction",
+        )
+        for r in comp.results
+        for i in range(robot.n)
+        if paper is not None
+    ]
     tables["reproduction"] = reproduction_table(rows)
-    if cd.compare_with_table2:
-        paper = tables["table2"].frame
-        from pnsa_cli.trajectory.paper_example import TABLE2
-
-        paper["paper_mean_abs_u"] = [TABLE2[(t, d)][i] for t, d, i in zip(paper.trajectory, paper.design, paper.joint - 1, strict=True)]
-        paper["has_paper_value"] = True
     notes = _codesign_notes(comp, robot, cd, q_min, q_max)
     return StageOutput(tables=tables, metrics=metrics, notes=notes)
 
@@ -842,7 +835,7 @@ def _spring_range(cd, robot) -> tuple[np.ndarray, np.ndarray]:
     return pairs[:, 0], pairs[:, 1]
 
 
-def _codesign_tables(comp, robot, sweep, constrained, windows, task) -> dict[str, Table]:
+def _codesign_tables(comp, robot, sweep, constrained, windows, task, paper) -> dict[str, Table]:
     traj, springs, nodes, table2 = [], [], [], []
     for r in comp.results:
         n_s = r.t.size
@@ -861,8 +854,8 @@ def _codesign_tables(comp, robot, sweep, constrained, windows, task) -> dict[str
                     "trajectory": r.trajectory,
                     "joint": i + 1,
                     "mean_abs_u": float(r.mean_abs_u[i]),
-                    "paper_mean_abs_u": np.nan,
-                    "has_paper_value": False,
+                    "paper_mean_abs_u": np.nan if paper is None else paper[(r.trajectory, r.design)][i],
+                    "has_paper_value": paper is not None,
                 }
             )
         X = np.asarray(r.X, float).reshape(robot.n, -1)
