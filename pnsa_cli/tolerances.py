@@ -197,3 +197,8 @@ SWEEP_DASK_CONNECT_TIMEOUT_S = 30
 # (one moment of a shared, loaded machine; later runs there varied by 2x either way).
 # (Dask's nanny already starts its worker processes with OPENBLAS/OMP/MKL_NUM_THREADS=1.)
 SWEEP_WORKER_BLAS_THREADS = 1
+
+# --- dynamics stage (pipeline/stages.py) ---
+# Initial output angle of the PNSA slider step [rad]: a small offset from the origin, the 'design
+# imperfection' of Section III, so the joint can leave the origin once it turns unstable.
+DYN_PNSA_STEP_Q0 = 1e-3

@@ -335,7 +335,7 @@ def simulate_swing(
     q_m0 = float(params.profile.position(0.0))
     q0 = _initial_posture(tmap, params.load, q_m0, 0.0, "swing")
     if q0 >= leave_angle:
-        raise ValueError(
+        raise NumericsError(
             f"the knee starts flexed ({q0:.3g} rad >= leave_angle); raise q_m at the start or the threshold"
         )
 

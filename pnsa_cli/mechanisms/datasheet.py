@@ -56,9 +56,14 @@ class Datasheet:
 
 def datasheet(p: LeafParams, c: CamParams, q_m_max: float = 0.9, settings=(0.0, 0.3, 0.6, 0.9),
               q_max: float = tol.MECH_FAMILY_Q_MAX, n_q: int = tol.MECH_FAMILY_N_Q,
-              n_qm: int = tol.MECH_FAMILY_N_QM, progress: Callable[[int, int], None] | None = None) -> Datasheet:
-    """Datasheet of the exact model on q in [-q_max, q_max] and q_m in [0, q_m_max]."""
-    model = CompositeModel(p, c)
+              n_qm: int = tol.MECH_FAMILY_N_QM, progress: Callable[[int, int], None] | None = None,
+              model: CompositeModel | None = None) -> Datasheet:
+    """Datasheet of the exact model on q in [-q_max, q_max] and q_m in [0, q_m_max].
+
+    model: the composite model to describe (with its imperfection torque and F_e reading); default the
+    plain CompositeModel(p, c).
+    """
+    model = CompositeModel(p, c) if model is None else model
     g = np.linspace(0.0, q_m_max, n_qm)
     k0 = np.asarray(model.k_a_origin(g), dtype=float)
     s = np.asarray(settings, dtype=float)
@@ -79,7 +84,7 @@ def datasheet(p: LeafParams, c: CamParams, q_m_max: float = 0.9, settings=(0.0, 
         q=q, torque=fam.f_a, hold_force=fam.F_m, deflection_range=(float(q[ok_cols].min()), float(q[ok_cols].max())),
         max_torque=float(np.nanmax(np.abs(fam.f_a))), max_hold_force=float(np.nanmax(fam.F_m)),
         change_force_at_origin=np.asarray(origin.F_m, dtype=float),
-        motor_force_at_origin_max=float(np.max(np.abs(origin.F_m))), q_m0_exact=q_m0_exact(model), q_m0_analytic=qa,
+        motor_force_at_origin_max=float(np.max(np.abs(origin.F_m))), q_m0_exact=q_m0_exact(model, q_m_max=q_m_max), q_m0_analytic=qa,
         k_II1=float(cf.k_II1(c)), k_total_min=float(k0[0]), q_eq_max=es.q_eq_max,
         slope_error_positive=float(np.max(np.abs(k_I_exact0 / cf.k_I1(g, p) - 1.0))),
         slope_error_negative=float(abs(float(cam_state(0.0, c).k_II) / cf.k_II1(c) - 1.0)),

@@ -148,7 +148,7 @@ def equilibria(model: CompositeModel, q_m_grid, q_max: float = tol.MECH_FAMILY_Q
     return EquilibriumSet(
         q_m_grid=family.q_m, q_m=np.array(rows_qm), q_star=qs_arr, k_a=np.array(rows_k), stable=stable,
         at_stop=np.array(rows_stop, dtype=bool), count=np.array(count, dtype=int), range_ok=np.array(range_ok),
-        q_m0_exact=q_m0_exact(model), q_eq_max=float(np.max(np.abs(qs_arr[stable]))) if np.any(stable) else 0.0,
+        q_m0_exact=q_m0_exact(model, q_m_max=float(q_m_grid.max())), q_eq_max=float(np.max(np.abs(qs_arr[stable]))) if np.any(stable) else 0.0,
     )
 
 
@@ -201,7 +201,6 @@ def hysteresis_sweep(model: CompositeModel, q_m_down, q_max: float = tol.MECH_FA
         missing = set(map(float, q_m_down)) - set(map(float, fam.q_m))
         if missing:
             raise ValueError(f"the given family lacks slider positions {sorted(missing)[:3]} of the sweep")
-    order = np.argsort(q_m_down)
     rows = {float(qm): j for j, qm in enumerate(fam.q_m)}
     path = np.concatenate([q_m_down, q_m_down[::-1][1:]])
     direction = np.concatenate([-np.ones(q_m_down.size), np.ones(q_m_down.size - 1)])
@@ -220,6 +219,5 @@ def hysteresis_sweep(model: CompositeModel, q_m_down, q_max: float = tol.MECH_FA
         qs.append(q_new)
         ks.append(float(np.interp(q_new, q, k)))
         q_cur = q_new
-    del order
     return Sweep(q_m=path, q=np.array(qs), k_a=np.array(ks), jumped=np.array(jumped), direction=direction,
                  hit_range_end=np.array(hit))

@@ -92,8 +92,8 @@ STAGES: list[Stage] = [
         run=stages.dynamics,
         figures=figures.dynamics_figures,
         section="dynamics",
-        reads=("dynamics", "actuator.leaf.L0"),
-        needs=("mechanism",),
+        reads=("dynamics",),
+        needs=("calibration", "mechanism"),
         tables=("step", "sea_stability", "tasks", "reproduction"),
         code=("pnsa_cli.dynamics", "pnsa_cli.mechanisms.actuators"),
         key_metrics=("swing_max_flexion", "stance_peak_power"),
@@ -150,7 +150,8 @@ def code_hash(stage_name: str) -> str:
     stage = BY_NAME[stage_name]
     h = hashlib.sha256(__version__.encode())
     # The whole adapter and figure modules, not only the two functions: the helpers they call count too.
-    for module in (stage.run.__module__, stage.figures.__module__, *stage.code):
+    # tolerances.py holds the numerics' grid sizes and solver tolerances: a change there must rerun too
+    for module in (stage.run.__module__, stage.figures.__module__, "pnsa_cli.tolerances", "pnsa_cli.errors", *stage.code):
         h.update(_module_source(module).encode())
     return h.hexdigest()[:16]
 

@@ -133,9 +133,9 @@ def run_spec(
     try:
         store.write_text(tmp / "spec.yaml", store.dump_yaml(resolved))
         store.write_json(tmp / "manifest.json", manifest)
-    except OSError as exc:
+    except StoreError:
         store.remove_tree(tmp)
-        raise StoreError(f"cannot write the run folder {tmp}: {exc.strerror or exc}") from None
+        raise
 
     outputs: dict[str, StageOutput] = {}
     keys: dict[str, str] = {}

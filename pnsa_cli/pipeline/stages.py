@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from pnsa_cli import tolerances as tol
 from pnsa_cli.dynamics import knee, models, power, sea_stability, step
 from pnsa_cli.dynamics.tables import sea_stability_columns, step_columns, task_columns
 from pnsa_cli.errors import NumericsError
@@ -139,7 +140,8 @@ def calibration(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOu
     metrics += [Metric(f"target_{t.name}", t.achieved, TARGET_UNITS[t.name], f"achieved (wanted {t.wanted:g})") for t in result.targets]
     fitted = ", ".join(f"{n} = {v:.4g} {CALIBRATION_PARAMETERS[n]}" for n, v in result.values.items())
     notes = [
-        f"Calibrated with the {setup.model} model: {fitted} ({result.n_evaluations} model evaluations; optimiser: {result.message}).",
+        f"Calibrated with the {setup.model} model: {fitted} ({result.n_evaluations} model evaluations; optimiser: {result.message})."
+        + (" The exact model here uses the 'pull_in' extension-spring reading and no imperfection torque." if setup.model == "exact" else ""),
         "Targets "
         + ("are met together" if result.targets_met else "cannot all be met")
         + (
@@ -272,7 +274,7 @@ def _analytic_tables(m: pnsa.AnalyticPNSA) -> dict[str, Table]:
             -1.9,
             float(m.k_a0[0]),
             "Nm/rad",
-            "closed forms (23)+(27) with the spec's lever arms a, e",
+            "closed forms (23)+(27) with the lever arms a, e from the calibration stage",
         ),
     ]
     if m.q_m0 is not None:
@@ -308,11 +310,10 @@ def _analytic_metrics(m: pnsa.AnalyticPNSA) -> list[Metric]:
         Metric("C2_min_dk_dq_m", float(np.min(m.dk_a0_dq_m)), "Nm/rad", "min over q_m of (28); C.2 asks > 0"),
         Metric("C2_slope_rel_error", rel(m.dk_a0_dq_m, m.dk_a0_dq_m_numeric), "1", "(28) vs central difference of (23)"),
         Metric("k_a0_rel_error_numeric", rel(m.k_a0, m.k_a0_numeric), "1", "k_I1 + k_II1 vs -df_a/dq at 0 by central difference"),
-        Metric(
-            "C4_max_k_a3_below_q_m0",
-            float(np.max((m.k_I3 + m.k_II3)[below])) if below.any() else 0.0,
-            "Nm/rad^3",
-            "max of k_I3 + k_II3 for q_m < q_m0; C.4 asks < 0",
+        *(
+            [Metric("C4_max_k_a3_below_q_m0", float(np.max((m.k_I3 + m.k_II3)[below])), "Nm/rad^3", "max of k_I3 + k_II3 for q_m < q_m0; C.4 asks < 0")]
+            if below.any()
+            else []
         ),
         Metric("minimal_k_0", m.minimal.k_0, "Nm/rad", "minimal model k_0"),
         Metric("minimal_k_1", m.minimal.k_1, "Nm/rad", "minimal model k_1"),
@@ -368,13 +369,14 @@ def mechanism(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutp
     eq = equilibria(model, sweep_q_m, q_max=m.q_max, n_q=m.q_points, unilateral=m.unilateral, family=eq_family)
     sweep = hysteresis_sweep(model, sweep_q_m[::-1], q_max=m.q_max, unilateral=m.unilateral, family=eq_family)
     sheet = datasheet(
-        p, c, q_m_max=m.q_m_max, settings=tuple(m.datasheet_settings), q_max=m.q_max, n_q=m.q_points, progress=progress("datasheet")
+        p, c, q_m_max=m.q_m_max, settings=tuple(m.datasheet_settings), q_max=m.q_max, n_q=m.q_points, progress=progress("datasheet"),
+        model=model,
     )
     tables = {
         "curves": _mechanism_curves(family, p, c),
         "cam": _cam_table(cam_state(q, c)),
         "stiffness": _mechanism_stiffness(g, k_exact, k_neg_exact, p, c),
-        "equilibria": _equilibria_table(eq, sweep),
+        "equilibria": _equilibria_table(eq, sweep, m.unilateral),
         "datasheet": _datasheet_table(sheet),
         "datasheet_curves": _datasheet_curves(sheet),
     }
@@ -483,14 +485,16 @@ def _branch(q_star, at_stop):
     return np.where(at_stop | (np.abs(q_star) < 1e-9), "origin", np.where(q_star > 0, "positive", "negative"))
 
 
-def _equilibria_table(eq, sweep) -> Table:
+def _equilibria_table(eq, sweep, unilateral: bool) -> Table:
     static = pd.DataFrame(
         {"q_m": eq.q_m, "q_eq": eq.q_star, "stiffness": eq.k_a, "stable": eq.stable, "branch": _branch(eq.q_star, eq.at_stop),
          "sweep": "static", "step": -1, "jumped": False}
     )  # fmt: skip
     direction = np.where(sweep.direction > 0, "up", "down")
     swept = pd.DataFrame(
-        {"q_m": sweep.q_m, "q_eq": sweep.q, "stiffness": sweep.k_a, "stable": ~sweep.hit_range_end,
+        {"q_m": sweep.q_m, "q_eq": sweep.q, "stiffness": sweep.k_a,
+         # stable: restoring there, or held by the unilateral stop at the origin; a joint that ran to the range end is not
+         "stable": ((sweep.k_a > 0) | (unilateral & (np.abs(sweep.q) < 1e-9))) & ~sweep.hit_range_end,
          "branch": _branch(sweep.q, np.zeros(sweep.q.size, bool)), "sweep": direction, "step": np.arange(sweep.q.size),
          "jumped": sweep.jumped}
     )  # fmt: skip
@@ -520,7 +524,7 @@ def _datasheet_table(s) -> Table:
         ("motor force to change stiffness at the origin, max", s.motor_force_at_origin_max, "N"),
         ("bifurcation point q_m0 (exact)", np.nan if s.q_m0_exact is None else s.q_m0_exact, "1"),
         ("bifurcation point q_m0 (analytic, C.3)", np.nan if s.q_m0_analytic is None else s.q_m0_analytic, "1"),
-        ("largest stable equilibrium deflection", s.q_eq_max, "rad"),
+        ("largest stable equilibrium deflection (unilateral joint)", s.q_eq_max, "rad"),
     ]
     frame = pd.DataFrame(rows, columns=["quantity", "value", "unit"])
     frame["available"] = np.isfinite(frame["value"])
@@ -629,30 +633,28 @@ def torque_map_from(mechanism_output: StageOutput) -> models.TorqueMap:
 
 def dynamics(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     """Step responses of VSA, SEA and PNSA, SEA stability limits, and the knee tasks on the exact PNSA."""
-    d, L0 = spec.dynamics, spec.actuator.leaf.L0
+    d = spec.dynamics
+    L0 = calibrated_params(inputs["calibration"])[0].L0  # the leaf length the torque map was computed with
     tmap = torque_map_from(inputs["mechanism"])
     st = d.step
-    swing_inertia = 4.0 / 3.0 * d.swing.mass * d.swing.com_distance**2
+    profile = lambda m: knee.SliderProfile(tuple(m.levels), tuple(m.holds), tuple(m.ramps))  # noqa: E731
+    swing_params = knee.SwingParams(m=d.swing.mass, l=d.swing.com_distance, thigh_angle=d.swing.thigh_angle, b=d.swing.damping, L0=L0,
+                                    efficiency=d.efficiency, profile=profile(d.swing.slider))  # fmt: skip
     steps = [
         step.vsa_step(models.VSAParams(st.alpha, st.beta, st.k_0, st.k_1), st.q_d, st.k_d, st.t_end, d.samples),
         step.sea_step(models.SEAParams(st.alpha, st.beta, st.k_0), st.q_d, st.k_d, st.t_end, d.samples),
-        step.pnsa_map_step(tmap, st.alpha, st.beta, st.q_m_start, st.q_m_end, st.t_end, 1e-3, J=swing_inertia, n=d.samples),
+        step.pnsa_map_step(tmap, st.alpha, st.beta, st.q_m_start, st.q_m_end, st.t_end,
+                            q0=tol.DYN_PNSA_STEP_Q0, J=swing_params.inertia, n=d.samples),
     ]
     progress("step responses")(1, 1)
     sea = sea_stability.sea_stability_table(d.sea_grid.alpha, d.sea_grid.beta, d.sea_grid.k_0, progress=progress("SEA stability grid"))
-    profile = lambda m: knee.SliderProfile(tuple(m.levels), tuple(m.holds), tuple(m.ramps))  # noqa: E731
     stance = knee.simulate_stance(
         tmap,
         knee.StanceParams(m=d.stance.mass, l=d.stance.com_distance, M_ext=d.stance.extra_moment, b=d.stance.damping, L0=L0,
                           efficiency=d.efficiency, profile=profile(d.stance.slider)),
         n=d.samples, progress=progress("stance task"),
     )  # fmt: skip
-    swing = knee.simulate_swing(
-        tmap,
-        knee.SwingParams(m=d.swing.mass, l=d.swing.com_distance, thigh_angle=d.swing.thigh_angle, b=d.swing.damping, L0=L0,
-                         efficiency=d.efficiency, profile=profile(d.swing.slider)),
-        n=d.samples, progress=progress("swing task"),
-    )  # fmt: skip
+    swing = knee.simulate_swing(tmap, swing_params, n=d.samples, progress=progress("swing task"))
     km = power.knee_metrics(stance, swing.series, sea)
     step_frame = pd.concat([pd.DataFrame(step_columns(r)) for r in steps], ignore_index=True)
     task_frame = pd.concat([pd.DataFrame(task_columns(stance)), pd.DataFrame(task_columns(swing.series))], ignore_index=True)
@@ -749,7 +751,8 @@ def dynamics(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutpu
         metrics.append(Metric("swing_hysteresis", swing.hysteresis, "1", "return minus leave slider position"))
     notes = [
         f"Stance: load {d.stance.mass:g} kg at {d.stance.com_distance:g} m plus {d.stance.extra_moment:g} Nm; swing: shank {d.swing.mass:g} kg at "
-        f"{d.swing.com_distance:g} m, thigh {np.degrees(d.swing.thigh_angle):.0f} deg forward. The paper gives none of these: compare shapes.",
+        f"{d.swing.com_distance:g} m, thigh {np.degrees(d.swing.thigh_angle):.0f} deg forward. The paper gives none of these: compare shapes. "
+        f"The PNSA slider step drives the swing shank (J = {swing_params.inertia:.3g} kg m^2).",
         "The printed SEA bounds agree with the eigenvalue computation to "
         f"{max(km.sea_bound_max_rel_error_free, km.sea_bound_max_rel_error_contact):.1e} (relative, whole grid).",
     ]
@@ -785,6 +788,7 @@ def codesign(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutpu
         robot, windows, task.period, q_min, q_max, n_t=cd.time_intervals, n_spring=cd.spring_intervals,
         lam_nonlinear=cd.lambda_nonlinear, n_gauss=cd.gauss_points, maxiter=cd.max_iterations, ftol=cd.tolerance,
         progress=progress("outer optimisation (multi-start SQP)"),
+        periodic=task.periodic,
     )  # fmt: skip
     j = _joint_index(cd.sweep_joint, robot, "codesign.sweep_joint")
     nl_cost = designs.design_cost(comp, robot, "nonlinear")
@@ -925,12 +929,12 @@ def _codesign_tables(comp, robot, sweep, constrained, windows, task, paper) -> d
             {
                 "design": "",
                 "trajectory": "",
-                "vector": "X (32) | Y (25)",
+                "vector": "X|Y",
                 "joint": "1",
                 "index": "1",
                 "value": "rad, rad (v dt) for X; Nm for Y",
             },
-            "trajectory nodes X and spring nodes Y of each design",
+            "trajectory nodes X (32) and spring nodes Y (25) of each design",
         ),
         "table2": Table(
             pd.DataFrame(table2),
@@ -948,7 +952,7 @@ def _codesign_tables(comp, robot, sweep, constrained, windows, task, paper) -> d
                 "curvature": "N^2 m^2 rad^-4",
                 "joint": "1",
             },
-            "Fig. 6: the first spring for several lambda",
+            "Fig. 6: the spring of codesign.sweep_joint for several lambda",
         ),
     }
     if constrained is not None:

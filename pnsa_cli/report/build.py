@@ -15,7 +15,7 @@ from typing import Any
 import pandas as pd
 
 from pnsa_cli.tracking import store
-from pnsa_cli.tracking.diff import flatten
+from pnsa_cli.tracking.diff import flatten, summarise_files
 
 _CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
@@ -127,7 +127,12 @@ def report_html(run_dir: Path) -> str:
         parts.append(
             f"<h2 class='failed'>Error</h2><p>stage {html.escape(str(err.get('stage')))}: {html.escape(err.get('message', ''))}</p>"
         )
-    parts.append("<h2>Resolved spec</h2><pre>" + html.escape(spec_text) + "</pre>")
+    shown = spec
+    if isinstance(spec.get("robot"), dict) and isinstance(spec["robot"].get("urdf_xml"), str):
+        xml = spec["robot"]["urdf_xml"]
+        shown = {**spec, "robot": {**spec["robot"], "urdf_xml": summarise_files({"urdf_xml": xml})["urdf_xml"]}}
+    text = spec_text if shown is spec else store.dump_yaml(shown)
+    parts.append("<h2>Resolved spec</h2><pre>" + html.escape(text) + "</pre>")
     head = f"<meta charset='utf-8'><title>pnsa {html.escape(man['run_id'])}</title><style>{_CSS}</style>"
     return f"<!doctype html><html><head>{head}</head><body>{''.join(parts)}</body></html>"
 

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import matplotlib.pyplot as plt
 import pandas as pd
 
 from pnsa_cli.errors import SpecError
@@ -328,7 +329,10 @@ def run_sweep(
                 except SpecError as exc:
                     late_errors.extend((f"--metric {p}", msg) for p, msg in exc.problems)
         for name, fig in sweep_figures(table, definition.grid, wanted, units).items():
-            store.save_figure(fig, sweep_dir / "figures", name)
+            try:
+                store.save_figure(fig, sweep_dir / "figures", name)
+            finally:
+                plt.close(fig)  # a large sweep would otherwise keep every figure alive
             fig_names.append(name)
     selection = None
     if definition.objective is not None:

@@ -12,6 +12,16 @@ import pandas as pd
 from pnsa_cli.tracking import store
 
 
+def summarise_files(flat: dict[str, Any]) -> dict[str, Any]:
+    """Replace file contents carried in a spec (robot.urdf_xml) by their length and hash, for display."""
+    import hashlib
+
+    return {
+        k: (f"<{len(v)} characters, sha256 {hashlib.sha256(v.encode()).hexdigest()[:12]}>" if k.endswith("urdf_xml") and isinstance(v, str) else v)
+        for k, v in flat.items()
+    }
+
+
 def flatten(data: Any, prefix: str = "") -> dict[str, Any]:
     """Nested dicts as {dotted.path: leaf}; lists stay leaves."""
     if not isinstance(data, dict):
@@ -45,16 +55,8 @@ def _close(a: float, b: float, rtol: float, atol: float) -> bool:
 
 
 def diff_runs(run_a: Path, run_b: Path, rtol: float = 1e-9, atol: float = 0.0) -> RunDiff:
-    ma = (
-        store.read_metrics(run_a / "metrics.parquet")
-        if (run_a / "metrics.parquet").is_file()
-        else pd.DataFrame(columns=["stage", "metric", "value", "unit"])
-    )
-    mb = (
-        store.read_metrics(run_b / "metrics.parquet")
-        if (run_b / "metrics.parquet").is_file()
-        else pd.DataFrame(columns=["stage", "metric", "value", "unit"])
-    )
+    ma = store.read_metrics(run_a / "metrics.parquet") if (run_a / "metrics.parquet").is_file() else pd.DataFrame(columns=["stage", "metric", "value", "unit"])
+    mb = store.read_metrics(run_b / "metrics.parquet") if (run_b / "metrics.parquet").is_file() else pd.DataFrame(columns=["stage", "metric", "value", "unit"])
     merged = pd.merge(
         ma[["stage", "metric", "unit", "value"]].rename(columns={"value": "a"}),
         mb[["stage", "metric", "unit", "value"]].rename(columns={"value": "b", "unit": "unit_b"}),
@@ -69,8 +71,8 @@ def diff_runs(run_a: Path, run_b: Path, rtol: float = 1e-9, atol: float = 0.0) -
     denom = merged[["a", "b"]].abs().max(axis=1)
     merged["rel_diff"] = (merged["abs_diff"].abs() / denom).where(denom > 0, 0.0)
     merged["differs"] = [not _close(a, b, rtol, atol) for a, b in zip(merged["a"], merged["b"], strict=True)]
-    spec_a = flatten(store.parse_spec_text(store.read_text(run_a / "spec.yaml")) or {})
-    spec_b = flatten(store.parse_spec_text(store.read_text(run_b / "spec.yaml")) or {})
+    spec_a = summarise_files(flatten(store.parse_spec_text(store.read_text(run_a / "spec.yaml")) or {}))
+    spec_b = summarise_files(flatten(store.parse_spec_text(store.read_text(run_b / "spec.yaml")) or {}))
     rows = [
         {"path": k, "a": repr(spec_a.get(k, "<absent>")), "b": repr(spec_b.get(k, "<absent>"))}
         for k in sorted(set(spec_a) | set(spec_b))

@@ -186,6 +186,7 @@ def compare_designs(
     maxiter: int = TRAJ_SQP_MAXITER,
     ftol: float = TRAJ_SQP_FTOL,
     progress: Callable[[int, int], None] | None = None,
+    periodic: bool = True,
 ) -> DesignComparison:
     """Table 2: the three designs on the initial trajectory and co-optimised (multi-start SLSQP).
 
@@ -194,7 +195,7 @@ def compare_designs(
     """
     q_min, q_max = np.asarray(q_min, float), np.asarray(q_max, float)
     grid = time_grid(T, n_t, n_gauss)
-    par = parameterize(robot.n, grid, windows)
+    par = parameterize(robot.n, grid, windows, periodic=periodic)
     X0 = initial_trajectory(windows, grid)
     lam = np.broadcast_to(np.asarray(lam_nonlinear, float), (robot.n,)).copy()
     costs = {d: TrajectoryCost(robot, grid, spring_options(d, q_min, q_max, n_spring, lam)) for d in DESIGNS}
