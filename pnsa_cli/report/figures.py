@@ -193,8 +193,8 @@ def mechanism_figures(out: StageOutput, spec) -> dict[str, Figure]:
 
     dc = out.tables["datasheet_curves"].frame
     ds = out.tables["datasheet"].frame
-    fig = Figure(figsize=(9.6, 4.0), layout="constrained")
-    ax1, ax2 = fig.subplots(1, 2)
+    fig = Figure(figsize=(12.8, 4.0), layout="constrained")
+    ax1, ax2, ax3 = fig.subplots(1, 3, width_ratios=[1, 1, 0.9])
     for i, (s, grp) in enumerate(dc.groupby("q_m", sort=True)):
         color = plt.cm.plasma(i / max(1, dc.q_m.nunique() - 1))
         ax1.plot(np.degrees(grp.q), grp.torque, color=color, label=f"$q_m$ = {s:.2f}")
@@ -202,9 +202,10 @@ def mechanism_figures(out: StageOutput, spec) -> dict[str, Figure]:
     ax1.set(xlabel="deflection q [deg]", ylabel="torque [Nm]", title="Torque-deflection at slider settings")
     ax2.set(xlabel="deflection q [deg]", ylabel="holding slider force [N]", title="Motor force to hold")
     ax1.legend(fontsize=7)
-    text = "\n".join(f"{r.quantity}: {r.value:.4g} {r.unit}" for r in ds.itertuples() if r.available)
+    text = "\n".join(f"{r.quantity}: {r.value:.4g} {'' if r.unit == '1' else r.unit}".rstrip() for r in ds.itertuples() if r.available)
     fig.suptitle("PNSA datasheet (after Grioli et al. 2015)")
-    ax2.text(1.02, 0.5, text, transform=ax2.transAxes, fontsize=7, va="center")
+    ax3.axis("off")  # a text panel inside the layout, so nothing falls outside the saved figure
+    ax3.text(0.0, 0.5, text, transform=ax3.transAxes, fontsize=7, va="center")
     figs["datasheet"] = fig
     return figs
 

@@ -363,7 +363,9 @@ def save_figure(figure: Any, directory: str | Path, name: str) -> list[str]:
     names = []
     for ext, kwargs in (("png", {"dpi": 130}), ("svg", {})):
         buf = io.BytesIO()
-        figure.savefig(buf, format=ext, bbox_inches="tight", **kwargs)
+        # no bbox_inches="tight": it draws the figure an extra time, and pnsa's figures lay themselves
+        # out (constrained layout), so each format is drawn exactly once
+        figure.savefig(buf, format=ext, **kwargs)
         write_bytes(directory / f"{name}.{ext}", buf.getvalue())
         names.append(f"{name}.{ext}")
     return names
