@@ -57,11 +57,12 @@ class Datasheet:
 def datasheet(p: LeafParams, c: CamParams, q_m_max: float = 0.9, settings=(0.0, 0.3, 0.6, 0.9),
               q_max: float = tol.MECH_FAMILY_Q_MAX, n_q: int = tol.MECH_FAMILY_N_Q,
               n_qm: int = tol.MECH_FAMILY_N_QM, progress: Callable[[int, int], None] | None = None,
-              model: CompositeModel | None = None) -> Datasheet:
+              model: CompositeModel | None = None, equilibria_set=None) -> Datasheet:
     """Datasheet of the exact model on q in [-q_max, q_max] and q_m in [0, q_m_max].
 
     model: the composite model to describe (with its imperfection torque and F_e reading); default the
-    plain CompositeModel(p, c).
+    plain CompositeModel(p, c). equilibria_set: the unilateral EquilibriumSet of the same model, when
+    the caller has already solved it (the largest stable deflection is then read from it, not re-solved).
     """
     model = CompositeModel(p, c) if model is None else model
     g = np.linspace(0.0, q_m_max, n_qm)
@@ -77,7 +78,7 @@ def datasheet(p: LeafParams, c: CamParams, q_m_max: float = 0.9, settings=(0.0, 
         qa = float(cf.q_m0(p, c))
     except NumericsError:
         qa = None
-    es = equilibria(model, g, q_max=q_max, n_q=max(21, n_q // 2), unilateral=True)
+    es = equilibria_set if equilibria_set is not None else equilibria(model, g, q_max=q_max, n_q=max(21, n_q // 2), unilateral=True)
     k_I_exact0 = origin.k_I
     return Datasheet(
         q_m_grid=g, k_origin=k0, k_origin_min=float(k0.min()), k_origin_max=float(k0.max()), q_m_settings=s,

@@ -371,6 +371,7 @@ def mechanism(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutp
     sheet = datasheet(
         p, c, q_m_max=m.q_m_max, settings=tuple(m.datasheet_settings), q_max=m.q_max, n_q=m.q_points, progress=progress("datasheet"),
         model=model,
+        equilibria_set=eq if m.unilateral else None,  # the same equilibria, not solved a second time
     )
     tables = {
         "curves": _mechanism_curves(family, p, c),
