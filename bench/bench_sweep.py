@@ -1,9 +1,20 @@
 """Benchmark: the same 8-point sweep with 1 and 2 workers, and the per-point overhead of Dask vs the pool.
 
 1. Scaling (issue 8 target: >= 1.8x with 2 workers on 2 cores): the paper's PNSA (analytic) swept over 8
-   values of actuator.cam.k_c, every point a cache miss (a fresh runs folder each time), once
-   in-process (1 worker) and once on a 2-worker process pool. Sweep figures are off (they are drawn
-   in the parent after the points, the same for both); stage figures are on (part of each point).
+   values of actuator.cam.k_c, every point a cache miss (a fresh runs folder each time), run in
+   ROUNDS interleaved rounds of three, so that the machine's drift (this is a shared VM whose speed
+   moves by 20 % from minute to minute) falls on all three alike:
+   - serial: the sweep in-process (1 worker);
+   - pool:   the sweep on a 2-worker process pool (pool start-up included);
+   - bare:   the machine's ceiling for this work: the same 8 points split between two plain forked
+             processes that do nothing but call run_point (no pool, no sweep folder, no parent loop).
+   speedup = serial / pool, ceiling = serial / bare, executor efficiency = bare / pool; the medians
+   over the rounds are reported and the target is judged on the median speedup. The per-point
+   slowdown (mean point time in the bare processes / in the serial run) says how much slower one
+   point runs while the other vCPU runs one too; it, not the executor, is what separates the ceiling
+   from 2.
+   Sweep figures are off (they are drawn in the parent after the points, the same for both); stage
+   figures are on (part of each point).
 2. Executor overhead: the same 16 points as cache hits (the cheapest possible point, so the
    executor's own cost shows), on the 2-worker process pool and on a 2-worker Dask LocalCluster
    (worker processes). Overhead per point = (Dask time - pool time) / 16; start-up of the pool and
@@ -15,6 +26,8 @@ Timed in this process; results go to bench/results/sweep.json.
 from __future__ import annotations
 
 import os
+import signal
+import statistics
 import sys
 import tempfile
 import time
@@ -23,15 +36,24 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from pnsa_cli.sweep.executors import DaskExecutor, InProcessExecutor, ProcessPoolExecutor  # noqa: E402
+from pnsa_cli.sweep.executors import (  # noqa: E402
+    DaskExecutor,
+    InProcessExecutor,
+    PointTask,
+    ProcessPoolExecutor,
+    limit_blas_threads,
+    run_point,
+)
 from pnsa_cli.sweep.grid import make_grid, parse_grid_option  # noqa: E402
 from pnsa_cli.sweep.sweep import SweepDefinition, prepare, run_sweep  # noqa: E402
+from pnsa_cli.tolerances import SWEEP_WORKER_BLAS_THREADS  # noqa: E402
 from pnsa_cli.tracking import store  # noqa: E402
 
 SPEC = ROOT / "specs" / "sweeps" / "pnsa-analytic.yaml"  # the paper PNSA, analytic stage only
 SCALING_GRID = "actuator.cam.k_c=16000:30000:8"
 OVERHEAD_GRID = "actuator.cam.k_c=16000:31000:16"
 TARGET_SPEEDUP = 1.8
+ROUNDS = 3
 
 
 def sweep(grid: str):
@@ -51,45 +73,73 @@ def timed(prepared, out: Path, executor) -> tuple[float, float, object]:
     return t1 - t0, t2 - t1, result
 
 
-def _burn(n: int) -> int:
-    total = 0
-    for i in range(n):
-        total += i
-    return total
+def _bare_worker(tasks: list[PointTask], results) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    limit_blas_threads(SWEEP_WORKER_BLAS_THREADS)  # what the pool's workers do too
+    results.put([run_point(t).seconds for t in tasks])
 
 
-def cpu_parallelism(n: int = 5_000_000, jobs: int = 4) -> float:
-    """Speedup of a pure-Python CPU loop on 2 forked processes: what the machine gives right now.
-
-    On an idle 2-core machine this is ~2; on a shared one it says how much of the second core the
-    sweep could have had, so a missed sweep target can be told apart from a slow executor.
-    """
-    import concurrent.futures as cf
+def bare(prepared, out: Path) -> tuple[float, list[float]]:
+    """(wall seconds, point seconds) of the points split between two plain forked processes."""
     import multiprocessing as mp
 
+    ctx = mp.get_context("fork")
+    tasks = [PointTask(i, d, str(out), f"bench-p{i}", str(SPEC)) for i, d in enumerate(prepared.data)]
+    results = ctx.Queue()
     t0 = time.perf_counter()
-    for _ in range(jobs):
-        _burn(n)
-    serial = time.perf_counter() - t0
-    with cf.ProcessPoolExecutor(2, mp_context=mp.get_context("fork")) as pool:
-        pool.submit(_burn, 1).result()
-        t0 = time.perf_counter()
-        list(pool.map(_burn, [n] * jobs))
-        parallel = time.perf_counter() - t0
-    return serial / parallel
+    procs = [ctx.Process(target=_bare_worker, args=(tasks[k::2], results)) for k in range(2)]
+    for proc in procs:
+        proc.start()
+    seconds = [x for _ in procs for x in results.get()]
+    for proc in procs:
+        proc.join()
+    wall = time.perf_counter() - t0
+    if any(proc.exitcode != 0 for proc in procs) or len(seconds) != len(tasks):
+        raise RuntimeError("a bare benchmark process failed")
+    return wall, seconds
 
 
-def main() -> None:
-    probe_before = cpu_parallelism()
-    scaling = sweep(SCALING_GRID)
-    with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
-        _, serial, r1 = timed(scaling, Path(a), InProcessExecutor())
-        pool_start, parallel, r2 = timed(scaling, Path(b), ProcessPoolExecutor(2))
+def scaling_round(prepared) -> dict[str, float]:
+    """One round: serial sweep, 2-worker pool sweep, bare 2-process ceiling, each on fresh folders."""
+    with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b, tempfile.TemporaryDirectory() as c:
+        _, serial, r1 = timed(prepared, Path(a), InProcessExecutor())
+        pool_start, pool, r2 = timed(prepared, Path(b), ProcessPoolExecutor(2))
+        bare_wall, bare_seconds = bare(prepared, Path(c))
     for r in (r1, r2):
         if r.counts.done != 8 or r.counts.cached != 0:
             raise RuntimeError(f"benchmark sweep did not compute 8 points: {r.counts}")
-    speedup = serial / (pool_start + parallel)
-    probe_after = cpu_parallelism()
+    serial_point = float(r1.table["seconds"].mean())
+    return {
+        "serial_s": round(serial, 3),
+        "pool_s": round(pool_start + pool, 3),
+        "pool_start_s": round(pool_start, 3),
+        "bare_s": round(bare_wall, 3),
+        "serial_point_s": round(serial_point, 3),
+        "pool_point_s": round(float(r2.table["seconds"].mean()), 3),
+        "bare_point_s": round(statistics.mean(bare_seconds), 3),
+        "speedup": round(serial / (pool_start + pool), 3),
+        "ceiling": round(serial / bare_wall, 3),
+        "efficiency": round(bare_wall / (pool_start + pool), 3),
+        "point_slowdown": round(statistics.mean(bare_seconds) / serial_point, 3),
+    }
+
+
+def main() -> None:
+    scaling = sweep(SCALING_GRID)
+    rounds = []
+    for k in range(ROUNDS):
+        rounds.append(scaling_round(scaling))
+        r = rounds[-1]
+        print(
+            f"  round {k + 1}/{ROUNDS}: serial {r['serial_s']:.2f} s, pool {r['pool_s']:.2f} s, bare {r['bare_s']:.2f} s "
+            f"-> speedup {r['speedup']:.2f}x, ceiling {r['ceiling']:.2f}x",
+            flush=True,
+        )
+
+    def median(key: str) -> float:
+        return round(statistics.median(r[key] for r in rounds), 3)
+
+    speedup = median("speedup")
 
     overhead = sweep(OVERHEAD_GRID)
     with tempfile.TemporaryDirectory() as tmp:
@@ -109,16 +159,15 @@ def main() -> None:
         "scaling": {
             "grid": SCALING_GRID,
             "points": 8,
-            "serial_s": round(serial, 3),
-            "pool_2_workers_s": round(parallel, 3),
-            "pool_start_s": round(pool_start, 3),
-            "speedup": round(speedup, 3),
+            "rounds": rounds,
+            "speedup_median": speedup,
+            "ceiling_median": median("ceiling"),
+            "efficiency_median": median("efficiency"),
+            "point_slowdown_median": median("point_slowdown"),
             "target_speedup": TARGET_SPEEDUP,
             "meets_target": speedup >= TARGET_SPEEDUP,
-            "cpu_parallelism_before": round(probe_before, 3),
-            "cpu_parallelism_after": round(probe_after, 3),
-            "note": "cpu_parallelism: speedup of a pure-Python loop on 2 processes just before/after; "
-            "~2 on an idle 2-core machine, lower when other work shares the cores",
+            "note": "speedup = serial / pool; ceiling = serial / two bare forked processes running the same points; "
+            "efficiency = bare / pool; point_slowdown = mean point time in the bare processes / serially",
         },
         "executor_overhead": {
             "grid": OVERHEAD_GRID,
@@ -136,10 +185,10 @@ def main() -> None:
     store.write_json(path, result)
     s, o = result["scaling"], result["executor_overhead"]
     print(
-        f"8-point sweep: 1 worker {s['serial_s']:.2f} s, 2 workers {s['pool_2_workers_s'] + s['pool_start_s']:.2f} s, "
-        f"speedup {s['speedup']:.2f}x (target >= {TARGET_SPEEDUP}x; the machine gave a CPU loop "
-        f"{s['cpu_parallelism_before']:.2f}x / {s['cpu_parallelism_after']:.2f}x before / after); "
-        f"per cached point: pool {o['pool_per_point_s'] * 1e3:.0f} ms, Dask {o['dask_per_point_s'] * 1e3:.0f} ms "
+        f"8-point sweep, median of {ROUNDS} rounds: speedup {s['speedup_median']:.2f}x with 2 workers "
+        f"(target >= {TARGET_SPEEDUP}x); two bare processes reach {s['ceiling_median']:.2f}x (executor efficiency "
+        f"{s['efficiency_median']:.2f}); a point runs {s['point_slowdown_median']:.2f}x slower while the other vCPU "
+        f"runs one; per cached point: pool {o['pool_per_point_s'] * 1e3:.0f} ms, Dask {o['dask_per_point_s'] * 1e3:.0f} ms "
         f"(cluster start {o['dask_cluster_start_s']:.1f} s) -> {path.relative_to(ROOT)}"
     )
 
