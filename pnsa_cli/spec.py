@@ -350,6 +350,11 @@ class Codesign(Section):
     spring_range: Literal["joint_limits"] | list[list[float]] = Field(
         "joint_limits", description="Range [q_min, q_max] of each spring [rad]: the URDF joint limits, or one pair per joint"
     )
+    velocity_limit: Literal["urdf", "none"] | list[float] = Field(
+        "urdf",
+        description="Joint speed bound of the optimised trajectories, (3) [rad/s]: the URDF's <limit velocity>, "
+        "none, or one value per joint",
+    )
     max_iterations: int = count("SQP iteration cap of each outer optimisation", 300, ge=1, le=100_000)
     tolerance: float = quantity("1", "SQP function tolerance", 1e-10, gt=0, le=1)
     lambda_sweep: list[Annotated[float, Field(ge=0, le=1e12)]] = Field(
@@ -367,6 +372,10 @@ class Codesign(Section):
             for i, pair in enumerate(self.spring_range):
                 if len(pair) != 2 or not all(math.isfinite(v) for v in pair) or not pair[0] < pair[1]:
                     raise ValueError(f"spring_range.{i}: needs [q_min, q_max] with q_min < q_max (got {pair})")
+        if isinstance(self.velocity_limit, list):
+            for i, v in enumerate(self.velocity_limit):
+                if not (math.isfinite(v) and 0 < v <= 1e6):
+                    raise ValueError(f"velocity_limit.{i}: must be a speed in (0, 1e6] rad/s (got {v:g})")
         return self
 
 
@@ -578,9 +587,50 @@ def parse(data: Any) -> Spec:
     return spec
 
 
-def _waypoints_reachable(spec: Spec) -> list[tuple[str, str]]:
-    """Load the robot and solve the task's inverse kinematics now, so a bad URDF or an unreachable
-    waypoint is a spec error (exit 2) before any run folder exists."""
+def resolve_velocity_limit(velocity_limit: Any, robot: Any) -> tuple[Any, str | None]:
+    """(v_max (n,) [rad/s] or None, problem or None) of codesign.velocity_limit for a loaded robot."""
+    import numpy as np
+
+    if velocity_limit == "none":
+        return None, None
+    if velocity_limit == "urdf":
+        v = np.asarray(robot.v_max, float)
+        bad = [robot.joint_names[i] for i in range(robot.n) if not (v[i] > 0 and math.isfinite(v[i]))]
+        if bad:
+            return None, f"the URDF gives joint(s) {', '.join(bad)} no positive velocity limit; give one value per joint, or none"
+        return v, None
+    if len(velocity_limit) != robot.n:
+        return None, f"needs {robot.n} values, one per joint (got {len(velocity_limit)})"
+    return np.asarray(velocity_limit, float), None
+
+
+def _speed_needed(spec: Spec, q_bar: Any, v_max: Any) -> list[tuple[str, str]]:
+    """A stop-to-stop move whose mean joint speed exceeds the limit makes (3) infeasible: say which."""
+    windows = sorted(zip(spec.task.waypoints, q_bar, strict=True), key=lambda wq: wq[0].t[0])
+    pairs = list(zip(windows, windows[1:], strict=False))
+    if spec.task.periodic and len(windows) > 1:
+        pairs.append((windows[-1], windows[0]))
+    problems = []
+    for (wa, qa), (wb, qb) in pairs:
+        gap = (wb.t[0] - wa.t[1]) % spec.task.period
+        for i in range(len(qa)):
+            move = abs(float(qb[i] - qa[i]))
+            need = move / gap if gap > 0 else (math.inf if move > 1e-12 else 0.0)
+            if need > v_max[i] * (1 + 1e-9):
+                problems.append(
+                    (
+                        "codesign.velocity_limit",
+                        f"joint {i + 1} must move {move:.4g} rad from {wa.name} to {wb.name} in {gap:.4g} s, "
+                        f"{need:.4g} rad/s on average, above its limit {v_max[i]:.4g} rad/s",
+                    )
+                )
+    return problems
+
+
+def _robot_checks(spec: Spec) -> list[tuple[str, str]]:
+    """Load the robot and solve the task's inverse kinematics now, so a bad URDF, an unreachable
+    waypoint, limits that do not fit the robot, or a task too fast for the velocity limits (3) are
+    spec errors (exit 2) before any run folder exists."""
     if spec.robot is None or spec.robot.urdf_xml is None:
         return []
     from pnsa_cli.errors import NumericsError
@@ -592,11 +642,20 @@ def _waypoints_reachable(spec: Spec) -> list[tuple[str, str]]:
     except ValueError as exc:
         return [("robot.urdf", f"does not load: {exc}")]
     problems = []
+    q_bar = []
     for i, w in enumerate(spec.task.waypoints):
         try:
-            inverse_kinematics(robot, [w.position], elbow=spec.task.elbow, names=[w.name])
+            q_bar.append(inverse_kinematics(robot, [w.position], elbow=spec.task.elbow, names=[w.name])[0])
         except (NumericsError, ValueError) as exc:
             problems.append((f"task.waypoints.{i}.position", str(exc)))
+    cd = spec.codesign
+    if isinstance(cd.spring_range, list) and len(cd.spring_range) != robot.n:
+        problems.append(("codesign.spring_range", f"needs {robot.n} pairs, one per joint (got {len(cd.spring_range)})"))
+    v_max, problem = resolve_velocity_limit(cd.velocity_limit, robot)
+    if problem:
+        problems.append(("codesign.velocity_limit", problem))
+    elif v_max is not None and not problems:
+        problems += _speed_needed(spec, q_bar, v_max)
     return problems
 
 
@@ -635,7 +694,7 @@ def relations(spec: Spec) -> list[tuple[str, str]]:
                         )
                     )
                     break
-        problems += _waypoints_reachable(spec)
+        problems += _robot_checks(spec)
         sc = spec.codesign.stiffness_constraint
         names = [w.name for w in spec.task.waypoints]
         if sc is not None:

@@ -451,3 +451,23 @@ def test_one_bad_value_gives_exactly_one_line_at_its_path(leaf, bad):
     assert len(lines) == 1, lines
     assert lines[0].startswith(".".join(leaf) + ": "), lines
     assert len(lines[0]) < 200  # one readable line, whatever the input
+
+
+def _arm_spec_data() -> dict:
+    path = REPO / "tests" / "specs" / "schmit_small.yaml"
+    return store.attach_referenced_files(store.read_spec_file(path), path.parent)
+
+
+def test_urdf_without_a_usable_velocity_limit_is_a_spec_error_naming_the_field():
+    data = _arm_spec_data()
+    assert 'velocity="10"' in data["robot"]["urdf_xml"]
+    data["robot"]["urdf_xml"] = data["robot"]["urdf_xml"].replace('velocity="10"', 'velocity="0"')
+    with pytest.raises(SpecError) as err:
+        spec_mod.parse(data)
+    assert err.value.problems == [
+        ("codesign.velocity_limit", "the URDF gives joint(s) yaw, shoulder, elbow no positive velocity limit; give one value per joint, or none")
+    ]
+    data["codesign"]["velocity_limit"] = "none"  # the user can opt out; then the same robot is fine
+    assert spec_mod.parse(data).codesign.velocity_limit == "none"
+    data["codesign"]["velocity_limit"] = [2.0, 2.0, 2.0]
+    assert spec_mod.parse(data).codesign.velocity_limit == [2.0, 2.0, 2.0]

@@ -785,11 +785,12 @@ def codesign(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutpu
     q_bar = inverse_kinematics(robot, np.array([w.position for w in task.waypoints]), elbow=task.elbow, names=labels)
     windows = [StopWindow(t1=w.t[0], t2=w.t[1], q_bar=q_bar[i], name=w.name) for i, w in enumerate(task.waypoints)]
     q_min, q_max = _spring_range(cd, robot)
+    v_max = _velocity_limit(cd, robot)
     comp = designs.compare_designs(
         robot, windows, task.period, q_min, q_max, n_t=cd.time_intervals, n_spring=cd.spring_intervals,
         lam_nonlinear=cd.lambda_nonlinear, n_gauss=cd.gauss_points, maxiter=cd.max_iterations, ftol=cd.tolerance,
         progress=progress("outer optimisation (multi-start SQP)"),
-        periodic=task.periodic,
+        periodic=task.periodic, v_max=v_max,
     )  # fmt: skip
     j = _joint_index(cd.sweep_joint, robot, "codesign.sweep_joint")
     nl_cost = designs.design_cost(comp, robot, "nonlinear")
@@ -831,6 +832,16 @@ def _joint_index(joint: int, robot, field: str) -> int:
     return joint - 1
 
 
+def _velocity_limit(cd, robot) -> np.ndarray | None:
+    """(n,) joint speed bounds [rad/s] of (3), or None (codesign.velocity_limit: none)."""
+    from pnsa_cli.spec import resolve_velocity_limit
+
+    v_max, problem = resolve_velocity_limit(cd.velocity_limit, robot)
+    if problem:  # validation reports it first; a stage called directly on a spec says the same
+        raise NumericsError(f"codesign.velocity_limit: {problem}")
+    return v_max
+
+
 def _spring_range(cd, robot) -> tuple[np.ndarray, np.ndarray]:
     if cd.spring_range == "joint_limits":
         return np.asarray(robot.q_lower, float), np.asarray(robot.q_upper, float)
@@ -840,8 +851,17 @@ def _spring_range(cd, robot) -> tuple[np.ndarray, np.ndarray]:
     return pairs[:, 0], pairs[:, 1]
 
 
+def _peak_speeds(comp, robot) -> dict[tuple[str, str], np.ndarray]:
+    """(trajectory, design) -> (n,) exact peak |qd_i| [rad/s] of that row's trajectory."""
+    from pnsa_cli.trajectory.hermite_traj import peak_speed, time_grid
+
+    grid = time_grid(comp.T, comp.n_t, comp.n_gauss)
+    return {(r.trajectory, r.design): peak_speed(r.X, robot.n, grid) for r in comp.results}
+
+
 def _codesign_tables(comp, robot, sweep, constrained, windows, task, paper) -> dict[str, Table]:
     traj, springs, nodes, table2 = [], [], [], []
+    peaks = _peak_speeds(comp, robot)
     for r in comp.results:
         n_s = r.t.size
         for i in range(robot.n):
@@ -861,6 +881,9 @@ def _codesign_tables(comp, robot, sweep, constrained, windows, task, paper) -> d
                     "mean_abs_u": float(r.mean_abs_u[i]),
                     "paper_mean_abs_u": np.nan if paper is None else paper[(r.trajectory, r.design)][i],
                     "has_paper_value": paper is not None,
+                    "peak_speed": float(peaks[(r.trajectory, r.design)][i]),
+                    "speed_limit": np.inf if comp.v_max is None else float(comp.v_max[i]),
+                    "speed_limited": comp.v_max is not None,
                 }
             )
         X = np.asarray(r.X, float).reshape(robot.n, -1)
@@ -939,8 +962,18 @@ def _codesign_tables(comp, robot, sweep, constrained, windows, task, paper) -> d
         ),
         "table2": Table(
             pd.DataFrame(table2),
-            {"design": "", "trajectory": "", "joint": "1", "mean_abs_u": "Nm", "paper_mean_abs_u": "Nm", "has_paper_value": "bool"},
-            "Table 2: mean |u_i| per design, beside the paper's",
+            {
+                "design": "",
+                "trajectory": "",
+                "joint": "1",
+                "mean_abs_u": "Nm",
+                "paper_mean_abs_u": "Nm",
+                "has_paper_value": "bool",
+                "peak_speed": "rad/s",
+                "speed_limit": "rad/s",
+                "speed_limited": "bool",
+            },
+            "Table 2: mean |u_i| per design, beside the paper's; peak joint speed and its bound (3) (inf when speed_limited is false)",
         ),
         "lambda_sweep": Table(
             lam,
@@ -1009,6 +1042,7 @@ def _stop_violation(r, robot, windows) -> float:
 
 def _codesign_metrics(comp, robot, windows, task, constrained) -> list[Metric]:
     metrics = []
+    peaks = _peak_speeds(comp, robot)
     for r in comp.results:
         metrics.append(Metric(f"cost_{r.design}_{r.trajectory}", r.C11, "N^2 m^2 s", "C of (11), without the penalty"))
         for i in range(robot.n):
@@ -1016,6 +1050,12 @@ def _codesign_metrics(comp, robot, windows, task, constrained) -> list[Metric]:
         if r.trajectory == "optimal":
             metrics.append(Metric(f"multistart_spread_{r.design}", r.spread, "N^2 m^2 s", "max - min final cost over the starts"))
             metrics.append(Metric(f"converged_{r.design}", float(r.converged), "bool", "SQP reported success"))
+            metrics.append(
+                Metric(f"peak_speed_{r.design}", float(np.max(peaks[(r.trajectory, r.design)])), "rad/s", "largest |qd_i(t)| of the optimum")
+            )
+            if comp.v_max is not None:
+                use = float(np.max(peaks[(r.trajectory, r.design)] / comp.v_max))
+                metrics.append(Metric(f"speed_limit_use_{r.design}", use, "1", "max_i peak |qd_i| / its velocity limit (3); 1 = at the limit"))
     metrics.append(
         Metric(
             "max_stop_violation",
@@ -1049,8 +1089,17 @@ def _codesign_notes(comp, robot, cd, q_min, q_max) -> list[str]:
     rng = ", ".join(f"[{a:.3g}, {b:.3g}]" for a, b in zip(q_min, q_max, strict=True))
     src = "the URDF joint limits" if cd.spring_range == "joint_limits" else "the spec"
     best = comp.get("optimal", "nonlinear")
+    if comp.v_max is None:
+        speed = "No joint velocity limit (codesign.velocity_limit: none)."
+    else:
+        vsrc = "the URDF" if cd.velocity_limit == "urdf" else "the spec"
+        speed = (
+            f"Joint velocity limits (3) from {vsrc}: {', '.join(f'{v:.3g}' for v in comp.v_max)} rad/s, imposed on the optimised "
+            "trajectories for all t (Bernstein control points of qd); the initial trajectory is the task's, as given."
+        )
     return [
         f"Spring ranges from {src}: {rng} rad; the same ranges bound the trajectory, so C*(X) stays smooth (fixed spring nodes).",
+        speed,
         f"N_t = {cd.time_intervals}, N = {cd.spring_intervals}, lambda = {cd.lambda_nonlinear:g} s rad^4; the linear design is the exact "
         "lambda -> infinity limit (affine least squares).",
         f"Co-designed nonlinear springs: C = {best.C11:.4g} N^2 m^2 s against {comp.get('initial', 'none').C11:.4g} without springs on the "

@@ -53,6 +53,8 @@ class Robot:
     n : number of joints.
     joint_names : tuple of the URDF joint names, in coordinate order.
     q_lower, q_upper : (n,) joint limits from the URDF [rad].
+    v_max : (n,) joint velocity limits from the URDF [rad/s] (pinocchio's velocityLimit; a joint
+        whose <limit> has no usable velocity gives 0 or inf here).
     ee_frame : name of the end-effector frame.
     """
 
@@ -72,6 +74,7 @@ class Robot:
         self.joint_names = tuple(model.names[j] for j in range(1, model.njoints))
         self.q_lower = np.array(model.lowerPositionLimit, dtype=float).copy()
         self.q_upper = np.array(model.upperPositionLimit, dtype=float).copy()
+        self.v_max = np.array(model.velocityLimit, dtype=float).copy()
         self.ee_frame = ee_frame
         self.ee_frame_id = model.getFrameId(ee_frame)
 

@@ -84,7 +84,8 @@ class DesignComparison:
     rows : tuple of (trajectory, design) in table order (initial none/linear/nonlinear, optimal ...);
     results : tuple of DesignResult in the same order; mean_abs_u : (6, n) [N m]; C11 : (6,) [N² m² s];
     q_min, q_max : spring ranges [rad]; n_spring : N; lam_nonlinear : (n,) λ of the nonlinear design;
-    n_t : trajectory intervals; T : period [s]; n_gauss : Gauss points per interval of the optimisation grid.
+    n_t : trajectory intervals; T : period [s]; n_gauss : Gauss points per interval of the optimisation grid;
+    v_max : (n,) velocity limits of the optimised trajectories [rad/s] (inf: none), None when not imposed.
     """
 
     rows: tuple[tuple[str, str], ...]
@@ -98,6 +99,7 @@ class DesignComparison:
     n_t: int
     T: float
     n_gauss: int
+    v_max: np.ndarray | None = None
 
     def get(self, trajectory: str, design: str) -> DesignResult:
         return self.results[self.rows.index((trajectory, design))]
@@ -187,19 +189,24 @@ def compare_designs(
     ftol: float = TRAJ_SQP_FTOL,
     progress: Callable[[int, int], None] | None = None,
     periodic: bool = True,
+    v_max: np.ndarray | None = None,
 ) -> DesignComparison:
     """Table 2: the three designs on the initial trajectory and co-optimised (multi-start SLSQP).
 
     q_min, q_max (n,) [rad] are the spring ranges, also used as the trajectory's joint ranges (3) so that
     every design's trajectory stays where its springs are defined (and every optimum can seed the others).
+    v_max (n,) [rad/s], if given, bounds the joint speeds of the optimised trajectories (3); the initial
+    trajectory is the task's and is reported as it is.
     """
     q_min, q_max = np.asarray(q_min, float), np.asarray(q_max, float)
+    v_max = None if v_max is None else np.broadcast_to(np.asarray(v_max, float), (robot.n,)).copy()
     grid = time_grid(T, n_t, n_gauss)
     par = parameterize(robot.n, grid, windows, periodic=periodic)
     X0 = initial_trajectory(windows, grid)
     lam = np.broadcast_to(np.asarray(lam_nonlinear, float), (robot.n,)).copy()
     costs = {d: TrajectoryCost(robot, grid, spring_options(d, q_min, q_max, n_spring, lam)) for d in DESIGNS}
-    ms = multistart(costs, par, X0, {d: (q_min, q_max) for d in DESIGNS}, maxiter=maxiter, ftol=ftol, progress=progress)
+    ranges = {d: (q_min, q_max) for d in DESIGNS}
+    ms = multistart(costs, par, X0, ranges, maxiter=maxiter, ftol=ftol, progress=progress, v_max=v_max)
     rows, results = [], []
     for d in DESIGNS:
         rows.append(("initial", d))
@@ -232,6 +239,7 @@ def compare_designs(
         n_t=int(n_t),
         T=float(T),
         n_gauss=int(n_gauss),
+        v_max=v_max,
     )
 
 

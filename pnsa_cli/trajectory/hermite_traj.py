@@ -11,8 +11,9 @@ Constraints, all linear in X and imposed exactly by elimination (X = X_fixed + E
   every interval inside the window is constant iff all nodes in the window have x_ik = q̄_i and
   v_ik = 0, so (7)-(10) hold exactly (not only at samples).  Window edges that are not node times
   raise ValueError (choose N_t so that Δt divides them).
-Joint ranges (3) are linear inequalities on the Bernstein control points of every interval, which
-keep q(t) inside the range for all t (convex-hull property; slightly conservative).
+Joint ranges and velocity limits (3) are linear inequalities on the Bernstein control points of
+every interval of q(t) and of qd(t), which keep q(t) and qd(t) inside their bounds for all t
+(convex-hull property; slightly conservative).
 """
 
 from __future__ import annotations
@@ -259,3 +260,49 @@ def range_constraint_matrix(n_joints: int, grid: TimeGrid) -> np.ndarray:
     for i in range(n_joints):
         L[i * R : (i + 1) * R, i * 2 * nn : (i + 1) * 2 * nn] = B
     return L
+
+
+def velocity_constraint_matrix(n_joints: int, grid: TimeGrid) -> np.ndarray:
+    """Rows V (R, n_X) of the Bernstein control points of every interval's joint velocity (joint-major).
+
+    The velocity limit of (3) (Q bounds the phase space: joint range and maximum velocity). On
+    [t_k, t_k+1] the derivative of the cubic above is a quadratic whose Bernstein control points are
+    d0 = 3 (b1 - b0) / Δt = v_k, d1 = 3 (b2 - b1) / Δt = (3 (x_k+1 - x_k) - v_k Δt - v_k+1 Δt) / Δt and
+    d2 = v_k+1 [rad/s]; the velocity lies in their convex hull, so -v_max <= V X <= v_max bounds
+    qd_i(t) for EVERY t, with 2 N_t + 1 rows per joint.  Row order per joint: the N_t + 1 node
+    velocities, then d1 of each interval.
+    """
+    nn = grid.n_t + 1
+    nt = grid.n_t
+    dt = grid.dt
+    B = np.zeros((nn + nt, 2 * nn))
+    B[np.arange(nn), 2 * np.arange(nn) + 1] = 1.0 / dt  # X holds v_k Δt (32)
+    k = np.arange(nt)
+    B[nn + k, 2 * k] = -3.0 / dt
+    B[nn + k, 2 * (k + 1)] = 3.0 / dt
+    B[nn + k, 2 * k + 1] = -1.0 / dt
+    B[nn + k, 2 * (k + 1) + 1] = -1.0 / dt
+    R = B.shape[0]
+    V = np.zeros((n_joints * R, n_joints * 2 * nn))
+    for i in range(n_joints):
+        V[i * R : (i + 1) * R, i * 2 * nn : (i + 1) * 2 * nn] = B
+    return V
+
+
+def peak_speed(X: np.ndarray, n_joints: int, grid: TimeGrid) -> np.ndarray:
+    """(n,) max over t of |qd_i(t)| [rad/s] of the trajectory X (35), exact (not sampled).
+
+    On each interval qd_i is the quadratic with Bernstein control points d0, d1, d2 of
+    ``velocity_constraint_matrix``; |qd_i| peaks at an end or at the vertex
+    s* = (d0 - d1) / (d0 - 2 d1 + d2) of the local parameter s in (0, 1).
+    """
+    nn, nt = grid.n_t + 1, grid.n_t
+    D = (velocity_constraint_matrix(n_joints, grid) @ np.asarray(X, float)).reshape(n_joints, nn + nt)
+    d0, d2, d1 = D[:, :nt], D[:, 1:nn], D[:, nn:]
+    peak = np.max(np.abs(D[:, :nn]), axis=1)
+    den = d0 - 2.0 * d1 + d2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(np.abs(den) > 0, (d0 - d1) / den, -1.0)
+    inside = (s > 0) & (s < 1)
+    vertex = (1 - s) ** 2 * d0 + 2 * s * (1 - s) * d1 + s**2 * d2
+    return np.maximum(peak, np.max(np.where(inside, np.abs(vertex), 0.0), axis=1))

@@ -1,8 +1,8 @@
 """Outer trajectory optimisation of Schmit & Okada 2012, Section 4.4: minimise C*(X) over X by SQP.
 
 The equality constraints (2), (7)-(10) are eliminated (X = X_fixed + E z, hermite_traj.parameterize);
-the joint ranges (3) are linear inequalities on the Bernstein control points of every interval (q(t)
-in range for all t); scipy's SLSQP
+the joint ranges and velocity limits (3) are linear inequalities on the Bernstein control points of
+every interval (q(t) in range and |qd(t)| <= v_max for all t); scipy's SLSQP
 (the paper used Matlab's SQP) minimises C*(X(z)) with the exact envelope-theorem gradient
 E^T dC*/dX (cost.TrajectoryCost) or, for comparison, scipy's finite differences.
 C*(X) is not convex, so ``multistart`` restarts every design from the initial trajectory and from the
@@ -20,7 +20,7 @@ from scipy.optimize import minimize
 from pnsa_cli.errors import NumericsError
 from pnsa_cli.tolerances import TRAJ_SQP_FTOL, TRAJ_SQP_MAXITER
 from pnsa_cli.trajectory.cost import CostResult, TrajectoryCost
-from pnsa_cli.trajectory.hermite_traj import Parameterization, range_constraint_matrix
+from pnsa_cli.trajectory.hermite_traj import Parameterization, range_constraint_matrix, velocity_constraint_matrix
 
 
 @dataclass(frozen=True)
@@ -40,25 +40,49 @@ class OptimizationResult:
     C_start: float
 
 
-def range_constraints(par: Parameterization, q_lower: np.ndarray, q_upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(A, b) with A z + b >= 0  <=>  every Bernstein control point of q_i in [q_lower_i, q_upper_i]
-    (sufficient for q_i(t) in range at all t)."""
+def _box(L: np.ndarray, par: Parameterization, lo: np.ndarray, hi: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray]:
+    """(A, b) with A z + b >= 0  <=>  lo <= L X(z) <= hi, where rows of L are joint-major blocks.
+
+    lo, hi (n,) per joint (non-finite: no bound). Rows that do not depend on z (stop-window nodes)
+    are dropped; if such a constant row is out of bounds the task cannot meet them: NumericsError."""
     n = par.n_joints
-    L = range_constraint_matrix(n, par.grid)
     R = L.shape[0] // n
-    lo = np.repeat(np.asarray(q_lower, float), R)
-    hi = np.repeat(np.asarray(q_upper, float), R)
+    lo = np.repeat(np.asarray(lo, float), R)
+    hi = np.repeat(np.asarray(hi, float), R)
     LE = L @ par.E
     LX = L @ par.X_fixed
     keep_lo, keep_hi = np.isfinite(lo), np.isfinite(hi)
-    # rows whose q does not depend on z (fixed window nodes) are dropped: they are constants
     active = np.any(LE != 0.0, axis=1)
     A = np.vstack([LE[active & keep_lo], -LE[active & keep_hi]])
     b = np.concatenate([LX[active & keep_lo] - lo[active & keep_lo], hi[active & keep_hi] - LX[active & keep_hi]])
     fixed_viol = (~active) & ((LX < lo - 1e-12) | (LX > hi + 1e-12))
     if np.any(fixed_viol):
-        raise NumericsError("a stop-window joint angle lies outside the joint/spring range given to the optimiser")
+        raise NumericsError(f"a stop-window {what} lies outside the bounds given to the optimiser")
     return A, b
+
+
+def range_constraints(par: Parameterization, q_lower: np.ndarray, q_upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(A, b) with A z + b >= 0  <=>  every Bernstein control point of q_i in [q_lower_i, q_upper_i]
+    (sufficient for q_i(t) in range at all t), joint ranges of (3)."""
+    return _box(range_constraint_matrix(par.n_joints, par.grid), par, q_lower, q_upper, "joint angle")
+
+
+def velocity_constraints(par: Parameterization, v_max: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(A, b) with A z + b >= 0  <=>  every Bernstein control point of qd_i in [-v_max_i, v_max_i]
+    (sufficient for |qd_i(t)| <= v_max_i at all t), velocity limits of (3); v_max [rad/s], inf = none."""
+    v = np.asarray(v_max, float)
+    return _box(velocity_constraint_matrix(par.n_joints, par.grid), par, -v, v, "joint velocity")
+
+
+def trajectory_constraints(
+    par: Parameterization, q_lower: np.ndarray, q_upper: np.ndarray, v_max: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The inequalities of (3) stacked: joint ranges, and velocity limits when v_max is given."""
+    A, b = range_constraints(par, q_lower, q_upper)
+    if v_max is None:
+        return A, b
+    Av, bv = velocity_constraints(par, v_max)
+    return np.vstack([A, Av]), np.concatenate([b, bv])
 
 
 def optimize_trajectory(
@@ -71,16 +95,18 @@ def optimize_trajectory(
     maxiter: int = TRAJ_SQP_MAXITER,
     ftol: float = TRAJ_SQP_FTOL,
     progress: Callable[[int, int], None] | None = None,
+    v_max: np.ndarray | None = None,
 ) -> OptimizationResult:
     """Minimise C*(X) from X0 (which must satisfy the equality constraints) with SLSQP.
 
     gradient: "exact" (envelope theorem + RNEA derivatives) or "fd" (scipy 2-point differences of C*).
-    Ranges q_lower, q_upper (n,) [rad] must contain every stop-window angle.
+    Ranges q_lower, q_upper (n,) [rad] must contain every stop-window angle; v_max (n,) [rad/s], if
+    given, bounds |qd_i(t)| (inf: no bound for that joint).
     """
     if gradient not in ("exact", "fd"):
         raise ValueError(f"gradient must be 'exact' or 'fd', got {gradient!r}")
     z0 = par.z_of(X0)
-    A, b = range_constraints(par, q_lower, q_upper)
+    A, b = trajectory_constraints(par, q_lower, q_upper, v_max)
     E = par.E
 
     def f(z):
@@ -113,7 +139,7 @@ def optimize_trajectory(
     final = cost.evaluate(X, gradient=True)
     viol = float(np.max(-(A @ res.x + b), initial=0.0))
     converged = bool(res.success) and viol <= 1e-8
-    msg = str(res.message) + ("" if viol <= 1e-8 else f"; range constraints violated by {viol:.3g} rad")
+    msg = str(res.message) + ("" if viol <= 1e-8 else f"; range/velocity constraints (3) violated by {viol:.3g} (rad or rad/s)")
     return OptimizationResult(
         X=X,
         result=final,
@@ -148,11 +174,14 @@ def multistart(
     maxiter: int = TRAJ_SQP_MAXITER,
     ftol: float = TRAJ_SQP_FTOL,
     progress: Callable[[int, int], None] | None = None,
+    v_max: np.ndarray | None = None,
 ) -> dict[str, MultiStartResult]:
     """Optimise every design from the initial trajectory, then again from each other design's optimum.
 
     costs: design name -> TrajectoryCost; ranges: design name -> (q_lower, q_upper) [rad] for its trajectory.
-    A start that lies outside a design's range is skipped for that design.  Returns name -> MultiStartResult.
+    v_max: velocity limits (n,) [rad/s] of every design's trajectory, or None.
+    A start that lies outside a design's range (or speed limits) is skipped for that design.  Returns
+    name -> MultiStartResult.
     """
     names = list(costs)
     total = len(names) * len(names)
@@ -166,7 +195,7 @@ def multistart(
     first = {}
     for nm in names:
         first[nm] = optimize_trajectory(
-            costs[nm], par, X_init, *ranges[nm], gradient=gradient, maxiter=maxiter, ftol=ftol
+            costs[nm], par, X_init, *ranges[nm], gradient=gradient, maxiter=maxiter, ftol=ftol, v_max=v_max
         )
         tick()
     out = {}
@@ -179,10 +208,13 @@ def multistart(
                 continue
             Xs = first[other].X
             q = first[other].result.q
-            if np.any(q < np.asarray(lo) - 1e-9) or np.any(q > np.asarray(hi) + 1e-9):
+            too_fast = v_max is not None and np.any(np.abs(first[other].result.qd) > np.asarray(v_max) + 1e-9)
+            if np.any(q < np.asarray(lo) - 1e-9) or np.any(q > np.asarray(hi) + 1e-9) or too_fast:
                 tick()
                 continue
-            runs.append(optimize_trajectory(costs[nm], par, Xs, lo, hi, gradient=gradient, maxiter=maxiter, ftol=ftol))
+            runs.append(
+                optimize_trajectory(costs[nm], par, Xs, lo, hi, gradient=gradient, maxiter=maxiter, ftol=ftol, v_max=v_max)
+            )
             labels.append(f"optimum of {other}")
             tick()
         fc = np.array([r.result.C for r in runs])

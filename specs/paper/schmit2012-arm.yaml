@@ -24,6 +24,7 @@ codesign:
   spring_intervals: 6        # N
   lambda_nonlinear: 0.2      # Fig. 6: the solid line of Fig. 5(a) has lambda_1 = 0.2
   spring_range: joint_limits
+  velocity_limit: urdf       # (3) bounds the joint speed; the paper gives no value: the URDF says 10 rad/s
   max_iterations: 300
   lambda_sweep: [0.02, 0.2, 2.0, 20.0, 200.0]
   sweep_joint: 1

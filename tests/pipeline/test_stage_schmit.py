@@ -77,7 +77,8 @@ def test_codesign_tables_have_the_documented_columns_and_units(run):
                        "qdd": "rad/s^2", "u0": "Nm", "w": "Nm", "u": "Nm"},
         "springs": {"design": None, "trajectory": None, "joint": None, "q": "rad", "w": "Nm", "stiffness": "Nm/rad"},
         "nodes": {"design": None, "trajectory": None, "vector": None, "value": None},
-        "table2": {"design": None, "trajectory": None, "joint": None, "mean_abs_u": "Nm", "paper_mean_abs_u": "Nm"},
+        "table2": {"design": None, "trajectory": None, "joint": None, "mean_abs_u": "Nm", "paper_mean_abs_u": "Nm",
+                   "peak_speed": "rad/s", "speed_limit": "rad/s"},
     }
     for name, cols in documented.items():
         t = store.read_table(run.dir / "codesign" / f"{name}.parquet")
@@ -120,6 +121,24 @@ def test_mean_abs_u_is_the_time_average_of_the_trajectory_torque(run):
         # trapezoid on the reporting grid (a |u| with kinks): a few per mille of the stage's quadrature
         mean = np.trapezoid(u, t) / (t[-1] - t[0])
         assert mean == pytest.approx(t2.mean_abs_u[(d, tr, j)], rel=5e-3, abs=1e-4), (d, tr, j)
+
+
+def test_peak_speed_bounds_the_stored_trajectory_and_respects_the_urdf_velocity_limit(run):
+    # (3): the spec keeps codesign.velocity_limit at its default, the URDF's <limit velocity="10">
+    traj = run.table("codesign", "trajectory")
+    t2 = run.table("codesign", "table2").set_index(["design", "trajectory", "joint"])
+    for (d, tr, j), g in traj.groupby(["design", "trajectory", "joint"]):
+        sampled = float(np.max(np.abs(g.qd)))
+        peak = float(t2.peak_speed[(d, tr, j)])
+        assert sampled <= peak * (1 + 1e-9) + 1e-12, (d, tr, j)  # the exact peak is never below a sample
+        assert peak == pytest.approx(sampled, rel=0.02, abs=1e-6), (d, tr, j)  # and the reporting grid finds it
+        assert t2.speed_limit[(d, tr, j)] == 10.0
+        if tr == "optimal":
+            assert peak <= 10.0 * (1 + 1e-7)
+    m = run.metrics("codesign")
+    for d in DESIGNS:
+        assert 0 < m[f"speed_limit_use_{d}"] <= 1 + 1e-7
+        assert m[f"peak_speed_{d}"] == pytest.approx(10.0 * m[f"speed_limit_use_{d}"], rel=1e-12)
 
 
 def test_cost_ordering_nonlinear_linear_none_and_optimal_not_worse_than_initial(run):

@@ -10,8 +10,10 @@ from pnsa_cli.trajectory.hermite_traj import (
     evaluate,
     node_vector,
     parameterize,
+    peak_speed,
     range_constraint_matrix,
     time_grid,
+    velocity_constraint_matrix,
     window_node_indices,
 )
 
@@ -107,3 +109,35 @@ def test_range_rows_are_bernstein_points_bounding_the_cubic():
     # and the control points are exact: b1 - b0 = slope * dt / 3 (derivative of the Bernstein form)
     _, qd, _ = evaluate(X, 2, g, np.array([0.0]))
     assert (LX[11] - LX[0]) * 3 / g.dt == pytest.approx(qd[0, 0])
+
+
+def test_velocity_rows_are_the_bernstein_form_of_qd():
+    # independent check: the quadratic Bezier with control points V X equals qd(t) of the Hermite basis
+    g = time_grid(8.0, 6, 3)
+    X = np.random.default_rng(3).normal(size=2 * 2 * 7)
+    V = velocity_constraint_matrix(2, g)
+    R = V.shape[0] // 2
+    assert R == 2 * 6 + 1
+    D = (V @ X).reshape(2, R)
+    for i in range(2):
+        for k in range(6):
+            s = np.linspace(0.0, 1.0, 41)
+            tt = g.t_nodes[k] + s * g.dt
+            qd = evaluate(X, 2, g, tt)[1][:, i]
+            d0, d1, d2 = D[i, k], D[i, 7 + k], D[i, k + 1]
+            bez = (1 - s) ** 2 * d0 + 2 * s * (1 - s) * d1 + s**2 * d2
+            assert qd == pytest.approx(bez, abs=1e-12 * (1 + np.abs(bez).max()))
+            # convex hull: |qd| <= max |control point| on the interval
+            assert np.abs(qd).max() <= max(abs(d0), abs(d1), abs(d2)) + 1e-12
+
+
+def test_peak_speed_is_the_exact_maximum():
+    g = time_grid(4.0, 8, 4)
+    X = np.random.default_rng(1).normal(size=3 * 2 * 9)
+    dense = np.abs(evaluate(X, 3, g, np.linspace(0.0, 4.0, 200_001))[1]).max(axis=0)
+    peak = peak_speed(X, 3, g)
+    # the dense grid can only miss the peak: it lies below by at most ~ |qdd| (dt_sample)^2
+    assert np.all(peak >= dense - 1e-12)
+    assert peak == pytest.approx(dense, rel=1e-7)
+    # a trajectory at rest has zero speed
+    assert peak_speed(np.zeros_like(X), 3, g) == pytest.approx(np.zeros(3), abs=0)

@@ -5,9 +5,9 @@ import pytest
 
 from pnsa_cli.trajectory.cost import TrajectoryCost
 from pnsa_cli.trajectory.designs import compare_designs, constrained_spring, lambda_sweep, spring_options
-from pnsa_cli.trajectory.hermite_traj import evaluate, parameterize, time_grid
+from pnsa_cli.trajectory.hermite_traj import evaluate, parameterize, peak_speed, time_grid
 from pnsa_cli.trajectory.initial import initial_trajectory
-from pnsa_cli.trajectory.optimize import multistart, optimize_trajectory, range_constraints
+from pnsa_cli.trajectory.optimize import multistart, optimize_trajectory, range_constraints, velocity_constraints
 from pnsa_cli.trajectory.paper_example import fit_schmit_arm, schmit_robot, table1_windows
 
 
@@ -31,6 +31,31 @@ def test_sqp_lowers_cost_and_keeps_every_constraint(setup):
         assert np.abs(qd).max() < 1e-12
     A, b = range_constraints(par, robot.q_lower, robot.q_upper)
     assert np.min(A @ par.z_of(opt.X) + b) > -1e-8
+
+
+def test_velocity_limit_binds_and_costs_effort(setup, opt_none):
+    # (3) with a joint-1 limit below the free optimum's peak speed but above the task's mean speed
+    robot, W, g, par, X0 = setup
+    cost, free = opt_none
+    free_peak = peak_speed(free.X, 3, g)
+    v_max = np.array([0.8 * free_peak[0], np.inf, np.inf])
+    lim = optimize_trajectory(cost, par, X0, robot.q_lower, robot.q_upper, v_max=v_max)
+    assert lim.converged, lim.message
+    peak = peak_speed(lim.X, 3, g)
+    assert peak[0] <= v_max[0] * (1 + 1e-7)
+    assert peak[0] == pytest.approx(v_max[0], rel=0.05)  # the bound is active: the optimum presses on it
+    assert lim.result.C >= free.result.C * (1 - 1e-9)  # a tighter feasible set cannot lower the optimum
+    A, b = velocity_constraints(par, v_max)
+    assert np.min(A @ par.z_of(lim.X) + b) > -1e-8
+    # no bound on joints 2 and 3: rows only for joint 1
+    assert A.shape[0] <= 2 * (2 * g.n_t + 1)
+
+
+def test_velocity_limits_that_do_not_bind_change_nothing(setup, opt_none):
+    robot, W, g, par, X0 = setup
+    cost, free = opt_none
+    loose = optimize_trajectory(cost, par, X0, robot.q_lower, robot.q_upper, v_max=np.full(3, 100.0))
+    assert loose.result.C == pytest.approx(free.result.C, rel=1e-6)
 
 
 @pytest.fixture(scope="module")
