@@ -336,6 +336,10 @@ class StiffnessConstraint(Section):
     joint: int = count("Joint number, 1-based (u1, u2, u3 of Table 2)", ge=1, le=100)
     k_min: float = quantity("Nm/rad", "Smallest stiffness allowed at each point (Fig. 7: 0.05)", ge=-1e6, le=1e6)
     at_waypoints: list[str] = Field(description="Waypoint names whose joint angle gets the bound", min_length=1, max_length=100)
+    co_optimise: bool = Field(
+        False,
+        description="Also re-optimise the trajectory with the constrained spring (beyond Fig. 7, which keeps the unconstrained optimum's trajectory)",
+    )
 
 
 class Codesign(Section):

@@ -796,18 +796,23 @@ def codesign(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutpu
     nl_cost = designs.design_cost(comp, robot, "nonlinear")
     X_opt = comp.get("optimal", "nonlinear").X
     sweep = designs.lambda_sweep(nl_cost, X_opt, lambdas=cd.lambda_sweep or [cd.lambda_nonlinear], joint=j)
-    constrained = None
+    constrained, co = None, None
     if cd.stiffness_constraint is not None:
         sc_ = cd.stiffness_constraint
         jc = _joint_index(sc_.joint, robot, "codesign.stiffness_constraint.joint")
         names = [w.name for w in task.waypoints]
         points = [q_bar[names.index(n), jc] for n in sc_.at_waypoints]
         constrained = designs.constrained_spring(nl_cost, X_opt, points, k_min=sc_.k_min, joint=jc)
+        if sc_.co_optimise:
+            co = designs.cooptimised_constrained_spring(
+                comp, robot, windows, points, k_min=sc_.k_min, joint=jc, periodic=task.periodic,
+                maxiter=cd.max_iterations, ftol=cd.tolerance, progress=progress("Fig. 7 spring, trajectory co-optimised"),
+            )  # fmt: skip
     from pnsa_cli.trajectory.paper_example import TABLE2
 
     paper = TABLE2 if cd.compare_with_table2 else None  # only the paper's own task has Table 2 to compare with
-    tables = _codesign_tables(comp, robot, sweep, constrained, windows, task, paper)
-    metrics = _codesign_metrics(comp, robot, windows, task, constrained)
+    tables = _codesign_tables(comp, robot, sweep, constrained, co, windows, task, paper)
+    metrics = _codesign_metrics(comp, robot, windows, task, constrained, co)
     rows = [
         PaperValue(
             "Schmit 2012, Table 2",
@@ -859,7 +864,7 @@ def _peak_speeds(comp, robot) -> dict[tuple[str, str], np.ndarray]:
     return {(r.trajectory, r.design): peak_speed(r.X, robot.n, grid) for r in comp.results}
 
 
-def _codesign_tables(comp, robot, sweep, constrained, windows, task, paper) -> dict[str, Table]:
+def _codesign_tables(comp, robot, sweep, constrained, co, windows, task, paper) -> dict[str, Table]:
     traj, springs, nodes, table2 = [], [], [], []
     peaks = _peak_speeds(comp, robot)
     for r in comp.results:
@@ -990,24 +995,47 @@ def _codesign_tables(comp, robot, sweep, constrained, windows, task, paper) -> d
         ),
     }
     if constrained is not None:
-        c = constrained
+        versions = [("fixed", constrained)] + ([("co-optimised", co[0])] if co is not None else [])
         tables["constrained_spring"] = Table(
-            pd.DataFrame({"q": c.q_profile, "w": c.w_profile, "stiffness": c.stiffness_profile, "w_unconstrained": c.w_unconstrained}),
-            {"q": "rad", "w": "Nm", "stiffness": "Nm/rad", "w_unconstrained": "Nm"},
-            "Fig. 7: spring with stiffness lower bounds",
+            pd.concat(
+                [
+                    pd.DataFrame({"trajectory": kind, "q": c.q_profile, "w": c.w_profile, "stiffness": c.stiffness_profile,
+                                  "w_unconstrained": c.w_unconstrained})
+                    for kind, c in versions
+                ],
+                ignore_index=True,
+            ),  # fmt: skip
+            {"trajectory": "fixed|co-optimised", "q": "rad", "w": "Nm", "stiffness": "Nm/rad", "w_unconstrained": "Nm"},
+            "Fig. 7: spring with stiffness lower bounds, on the unconstrained optimum's trajectory (fixed) and, if asked, "
+            "on a trajectory co-optimised with it; w_unconstrained is the unconstrained spring on the same trajectory",
         )
         tables["stiffness_points"] = Table(
-            pd.DataFrame(
-                {
-                    "q": c.points,
-                    "k_min": c.k_min,
-                    "stiffness": c.stiffness_at_points,
-                    "stiffness_unconstrained": c.unconstrained_stiffness_at_points,
-                    "active": c.active,
-                    "w": np.interp(c.points, c.q_profile, c.w_profile),
-                }
+            pd.concat(
+                [
+                    pd.DataFrame(
+                        {
+                            "trajectory": kind,
+                            "q": c.points,
+                            "k_min": c.k_min,
+                            "stiffness": c.stiffness_at_points,
+                            "stiffness_unconstrained": c.unconstrained_stiffness_at_points,
+                            "active": c.active,
+                            "w": np.interp(c.points, c.q_profile, c.w_profile),
+                        }
+                    )
+                    for kind, c in versions
+                ],
+                ignore_index=True,
             ),
-            {"q": "rad", "k_min": "Nm/rad", "stiffness": "Nm/rad", "stiffness_unconstrained": "Nm/rad", "active": "bool", "w": "Nm"},
+            {
+                "trajectory": "fixed|co-optimised",
+                "q": "rad",
+                "k_min": "Nm/rad",
+                "stiffness": "Nm/rad",
+                "stiffness_unconstrained": "Nm/rad",
+                "active": "bool",
+                "w": "Nm",
+            },
             "Fig. 7: the constrained points, active or not",
         )
     waypoints = pd.DataFrame(
@@ -1040,7 +1068,7 @@ def _stop_violation(r, robot, windows) -> float:
     return worst
 
 
-def _codesign_metrics(comp, robot, windows, task, constrained) -> list[Metric]:
+def _codesign_metrics(comp, robot, windows, task, constrained, co) -> list[Metric]:
     metrics = []
     peaks = _peak_speeds(comp, robot)
     for r in comp.results:
@@ -1080,6 +1108,32 @@ def _codesign_metrics(comp, robot, windows, task, constrained) -> list[Metric]:
                 float(np.min(constrained.stiffness_at_points - constrained.k_min)),
                 "Nm/rad",
                 "smallest stiffness minus bound at the points (>= 0)",
+            )
+        )
+        metrics.append(
+            Metric("cost_constrained_fixed", constrained.C11, "N^2 m^2 s", "C of (11) with the Fig. 7 spring on the fixed trajectory")
+        )
+        metrics.append(
+            Metric("objective_constrained_fixed", constrained.C, "N^2 m^2 s", "C of (60) with the curvature penalty, fixed trajectory")
+        )
+    if co is not None:
+        c, opt = co
+        metrics.append(
+            Metric("cost_constrained_cooptimised", c.C11, "N^2 m^2 s", "C of (11) with the Fig. 7 spring, trajectory co-optimised")
+        )
+        for i in range(robot.n):
+            metrics.append(Metric(f"mean_abs_u{i + 1}_constrained_cooptimised", float(c.mean_abs_u[i]), "Nm", "(1/T) int |u_i| dt"))
+        metrics.append(
+            Metric("objective_constrained_cooptimised", c.C, "N^2 m^2 s", "C of (60) with the curvature penalty: what the SQP lowered")
+        )
+        metrics.append(Metric("converged_constrained_cooptimised", float(opt.converged), "bool", "SQP reported success"))
+        metrics.append(Metric("active_stiffness_constraints_cooptimised", float(np.sum(c.active)), "1", "active bounds after co-optimising"))
+        metrics.append(
+            Metric(
+                "constrained_min_stiffness_margin_cooptimised",
+                float(np.min(c.stiffness_at_points - c.k_min)),
+                "Nm/rad",
+                "smallest stiffness minus bound at the points, co-optimised (>= 0)",
             )
         )
     return metrics

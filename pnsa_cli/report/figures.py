@@ -342,20 +342,29 @@ def codesign_figures(out: StageOutput, spec) -> dict[str, Figure]:
     figs["fig6_lambda"] = fig
 
     if "constrained_spring" in out.tables:
-        cs = out.tables["constrained_spring"].frame
-        pts = out.tables["stiffness_points"].frame
-        fig, ax = _figure()
-        ax.plot(np.degrees(cs.q), -cs.w_unconstrained, color="0.6", label="unconstrained")
-        ax.plot(np.degrees(cs.q), -cs.w, color="k", label="with stiffness bounds")
-        span = 0.08 * (cs.q.max() - cs.q.min())
-        for p in pts.itertuples():
-            qq = np.array([p.q - span, p.q + span])
-            style = dict(color="tab:red", ls="-.") if p.active else dict(color="tab:blue", ls=":")
-            ax.plot(np.degrees(qq), -(p.w - p.stiffness * (qq - p.q)) * 1.0, **style)
-        ax.plot([], [], color="tab:red", ls="-.", label="active constraint (tangent)")
-        ax.plot([], [], color="tab:blue", ls=":", label="inactive constraint (tangent)")
-        ax.set(xlabel="q [deg]", ylabel="restoring torque -w [Nm]", title="Fig. 7: spring with local stiffness constraints")
-        ax.legend(fontsize=8)
+        cs_all = out.tables["constrained_spring"].frame
+        pts_all = out.tables["stiffness_points"].frame
+        kinds = [k for k in ("fixed", "co-optimised") if (cs_all.trajectory == k).any()]
+        fig = Figure(figsize=(6.4 * len(kinds), 4.0), layout="constrained")
+        axes = np.atleast_1d(fig.subplots(1, len(kinds), sharey=True))
+        for ax, kind in zip(axes, kinds, strict=True):
+            cs, pts = cs_all[cs_all.trajectory == kind], pts_all[pts_all.trajectory == kind]
+            ax.plot(np.degrees(cs.q), -cs.w_unconstrained, color="0.6", label="unconstrained")
+            ax.plot(np.degrees(cs.q), -cs.w, color="k", label="with stiffness bounds")
+            span = 0.08 * (cs.q.max() - cs.q.min())
+            for p in pts.itertuples():
+                qq = np.array([p.q - span, p.q + span])
+                style = dict(color="tab:red", ls="-.") if p.active else dict(color="tab:blue", ls=":")
+                ax.plot(np.degrees(qq), -(p.w - p.stiffness * (qq - p.q)) * 1.0, **style)
+            ax.plot([], [], color="tab:red", ls="-.", label="active constraint (tangent)")
+            ax.plot([], [], color="tab:blue", ls=":", label="inactive constraint (tangent)")
+            title = (
+                "Fig. 7: spring with local stiffness constraints"
+                if kind == "fixed"
+                else "Beyond Fig. 7: trajectory co-optimised with the bounds"
+            )
+            ax.set(xlabel="q [deg]", ylabel="restoring torque -w [Nm]", title=title)
+            ax.legend(fontsize=8)
         figs["fig7_constrained"] = fig
 
     t2 = out.tables["table2"].frame

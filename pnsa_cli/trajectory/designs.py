@@ -7,7 +7,10 @@ the curvature penalty, on a fine report grid.  The "linear" design is the λ -> 
 least-squares spring, the paper used "λ_i big enough"); the "nonlinear" design uses λ_i = 0.2 by
 default (the Fig. 6 value of the Fig. 5(a) spring).
 Fig. 6: spring 1's profile on a fixed trajectory for several λ_1 (other λ_i unchanged).
-Fig. 7: spring 1 with stiffness -dw_1/dq_1 >= 0.05 N m/rad at the waypoint angles p1-p4.
+Fig. 7: spring 1 with stiffness -dw_1/dq_1 >= 0.05 N m/rad at the waypoint angles p1-p4, on the
+nonlinear design's optimal trajectory as in the paper; beyond the paper, the trajectory can be
+co-optimised with the constrained spring (the bounds sit at stop-window angles, fixed by the task, so
+the inner problem is the QP (63) at every X and the envelope-theorem gradient still holds).
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ from pnsa_cli.tolerances import (
 from pnsa_cli.trajectory.cost import SpringOptions, TrajectoryCost
 from pnsa_cli.trajectory.hermite_traj import StopWindow, parameterize, time_grid
 from pnsa_cli.trajectory.initial import initial_trajectory
-from pnsa_cli.trajectory.optimize import multistart
+from pnsa_cli.trajectory.optimize import OptimizationResult, multistart, optimize_trajectory
 
 DESIGNS = ("none", "linear", "nonlinear")
 TRAJECTORIES = ("initial", "optimal")
@@ -324,7 +327,8 @@ class ConstrainedSpring:
     points (m,) [rad]; k_min (m,) [N m/rad]; stiffness_at_points (m,) achieved [N m/rad];
     unconstrained_stiffness_at_points (m,) [N m/rad]; active (m,) bool (constraint holds with equality);
     q_profile (P,), w_profile (P,), stiffness_profile (P,) of the constrained spring; w_unconstrained (P,);
-    C (60) constrained and C_unconstrained [N² m² s].
+    C (60) constrained and C_unconstrained [N² m² s]; C11 (11) without the penalty and mean_abs_u (n,)
+    [N m] of the constrained design on the fine report grid (as Table 2).
     """
 
     joint: int
@@ -339,6 +343,21 @@ class ConstrainedSpring:
     w_unconstrained: np.ndarray
     C: float
     C_unconstrained: float
+    C11: float = float("nan")
+    mean_abs_u: np.ndarray | None = None
+
+
+def constrained_cost(cost: TrajectoryCost, points, k_min=TRAJ_FIG7_MIN_STIFFNESS, joint: int = 0) -> TrajectoryCost:
+    """The nonlinear design's cost with -dw_joint/dq >= k_min at ``points`` [rad] added (63)."""
+    sp = cost.springs
+    if sp is None or sp.kind != "nonlinear":
+        raise ValueError("stiffness constraints need a nonlinear spring design")
+    pts = np.atleast_1d(np.asarray(points, float))
+    kmin = np.broadcast_to(np.asarray(k_min, float), pts.shape).copy()
+    sp_pts = tuple(tuple(pts) if i == joint else () for i in range(cost.n))
+    sp_min = tuple(tuple(kmin) if i == joint else () for i in range(cost.n))
+    con_opts = SpringOptions(sp.q_min, sp.q_max, sp.n_intervals, "nonlinear", sp.lam, sp_pts, sp_min)
+    return TrajectoryCost(cost.robot, cost.grid, con_opts)
 
 
 def constrained_spring(
@@ -350,15 +369,9 @@ def constrained_spring(
     n_points: int = TRAJ_PROFILE_POINTS,
 ) -> ConstrainedSpring:
     """Re-design spring ``joint`` of a nonlinear design with stiffness lower bounds (63) on the fixed X (Fig. 7)."""
-    sp = cost.springs
-    if sp is None or sp.kind != "nonlinear":
-        raise ValueError("stiffness constraints need a nonlinear spring design")
+    con_cost = constrained_cost(cost, points, k_min, joint)
     pts = np.atleast_1d(np.asarray(points, float))
     kmin = np.broadcast_to(np.asarray(k_min, float), pts.shape).copy()
-    sp_pts = tuple(tuple(pts) if i == joint else () for i in range(cost.n))
-    sp_min = tuple(tuple(kmin) if i == joint else () for i in range(cost.n))
-    con_opts = SpringOptions(sp.q_min, sp.q_max, sp.n_intervals, "nonlinear", sp.lam, sp_pts, sp_min)
-    con_cost = TrajectoryCost(cost.robot, cost.grid, con_opts)
     rc = con_cost.evaluate(X, gradient=False)
     ru = cost.evaluate(X, gradient=False)
     sg = cost.spring_grid
@@ -369,6 +382,7 @@ def constrained_spring(
     qg, wg, kg = spring_profiles(con_cost, rc.Y, n_points)
     _, wu, _ = spring_profiles(cost, ru.Y, n_points)
     scale = max(1.0, float(np.max(np.abs(kmin))))
+    rep = con_cost.report(X)
     return ConstrainedSpring(
         joint=joint,
         points=pts,
@@ -382,4 +396,35 @@ def constrained_spring(
         w_unconstrained=wu[joint],
         C=rc.C,
         C_unconstrained=ru.C,
+        C11=rep.C11,
+        mean_abs_u=rep.mean_abs_u,
     )
+
+
+def cooptimised_constrained_spring(
+    comparison: DesignComparison,
+    robot: Robot,
+    windows: list[StopWindow],
+    points,
+    k_min=TRAJ_FIG7_MIN_STIFFNESS,
+    joint: int = 0,
+    periodic: bool = True,
+    maxiter: int = TRAJ_SQP_MAXITER,
+    ftol: float = TRAJ_SQP_FTOL,
+    progress: Callable[[int, int], None] | None = None,
+) -> tuple[ConstrainedSpring, OptimizationResult]:
+    """Fig. 7 with the trajectory co-optimised: minimise C*(X) with the stiffness bounds in the inner QP.
+
+    Starts from the unconstrained nonlinear optimum (feasible: same windows, ranges and speed limits)
+    and keeps the comparison's joint ranges and velocity limits (3). Returns the constrained spring on
+    the new trajectory (its C_unconstrained is the unconstrained spring's cost on that same trajectory)
+    and the SQP result.
+    """
+    cost = design_cost(comparison, robot, "nonlinear")
+    con_cost = constrained_cost(cost, points, k_min, joint)
+    par = parameterize(robot.n, cost.grid, windows, periodic=periodic)
+    X0 = comparison.get("optimal", "nonlinear").X
+    opt = optimize_trajectory(
+        con_cost, par, X0, comparison.q_min, comparison.q_max, maxiter=maxiter, ftol=ftol, progress=progress, v_max=comparison.v_max
+    )
+    return constrained_spring(cost, opt.X, points, k_min, joint), opt

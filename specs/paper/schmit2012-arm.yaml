@@ -28,7 +28,8 @@ codesign:
   max_iterations: 300
   lambda_sweep: [0.02, 0.2, 2.0, 20.0, 200.0]
   sweep_joint: 1
-  stiffness_constraint: {joint: 1, k_min: 0.05, at_waypoints: [p1, p2, p3, p4]}   # Fig. 7
+  stiffness_constraint:      # Fig. 7: stiffness >= 0.05 Nm/rad at p1-p4; co_optimise goes beyond the paper
+    {joint: 1, k_min: 0.05, at_waypoints: [p1, p2, p3, p4], co_optimise: true}
   compare_with_table2: true
 spool:
   design: nonlinear

@@ -176,26 +176,44 @@ def test_stop_constraints_hold_at_the_table1_positions(run):
     assert worst < 1e-6  # the IK residual bounds this (waypoints reached to sub-micrometre)
 
 
-def test_stiffness_constraint_active_and_satisfied_at_every_point(run):
+@pytest.mark.parametrize("kind", ["fixed", "co-optimised"])
+def test_stiffness_constraint_active_and_satisfied_at_every_point(run, kind):
+    # fixed: Fig. 7 on the unconstrained optimum's trajectory; co-optimised: the spec asks for it too
     m = run.metrics("codesign")
-    pts = run.table("codesign", "stiffness_points")
+    pts_all = run.table("codesign", "stiffness_points")
+    pts = pts_all[pts_all.trajectory == kind]
+    suffix = "" if kind == "fixed" else "_cooptimised"
     k_min = 0.05  # Fig. 7 / the spec
-    assert m["active_stiffness_constraints"] >= 1
-    assert m["active_stiffness_constraints"] == pts.active.sum()
+    assert len(pts) == 4  # p1-p4
+    assert m[f"active_stiffness_constraints{suffix}"] >= 1
+    assert m[f"active_stiffness_constraints{suffix}"] == pts.active.sum()
     assert (pts.k_min == k_min).all()
     assert (pts.stiffness >= k_min - 1e-6).all()
-    assert m["constrained_min_stiffness_margin"] >= -1e-6
+    assert m[f"constrained_min_stiffness_margin{suffix}"] >= -1e-6
     # KKT reading: an active bound holds with equality and was violated without it; an inactive one is slack
     act, ina = pts[pts.active], pts[~pts.active]
     np.testing.assert_allclose(act.stiffness, k_min, atol=1e-6)
     assert (act.stiffness_unconstrained < k_min).all()
     assert (ina.stiffness > k_min - 1e-9).all()
     # independent: stiffness = -dw/dq of the constrained profile, by central differences on its 201 points
-    cs = run.table("codesign", "constrained_spring").sort_values("q")
+    cs_all = run.table("codesign", "constrained_spring")
+    cs = cs_all[cs_all.trajectory == kind].sort_values("q")
     q, w = cs.q.to_numpy(), cs.w.to_numpy()
     k_fd = -np.gradient(w, q)
     np.testing.assert_allclose(np.interp(pts.q, q, k_fd), pts.stiffness, atol=5e-3)
     np.testing.assert_allclose(np.interp(pts.q, q, cs.stiffness), pts.stiffness, atol=5e-3)
+
+
+def test_cooptimised_constrained_design_is_reported(run):
+    m = run.metrics("codesign")
+    assert m["converged_constrained_cooptimised"] in (0.0, 1.0)  # the small spec caps the SQP at 40 iterations
+    assert m["cost_constrained_fixed"] > 0 and m["cost_constrained_cooptimised"] > 0
+    # the SQP starts on the fixed trajectory and lowers C (60), penalty included
+    assert m["objective_constrained_cooptimised"] <= m["objective_constrained_fixed"] * (1 + 1e-12)
+    # the bounds cost effort on the fixed trajectory: never below the unconstrained spring there
+    assert m["cost_constrained_fixed"] >= m["cost_nonlinear_optimal"] * (1 - 1e-9)
+    for i in (1, 2, 3):
+        assert m[f"mean_abs_u{i}_constrained_cooptimised"] > 0
 
 
 def test_codesign_figures_and_reproduction_rows(run):

@@ -29,7 +29,7 @@ codesign:
   max_iterations: 40
   lambda_sweep: [0.02, 0.2, 20.0]
   sweep_joint: 1
-  stiffness_constraint: {joint: 1, k_min: 0.05, at_waypoints: [p1, p2, p3, p4]}   # Fig. 7
+  stiffness_constraint: {joint: 1, k_min: 0.05, at_waypoints: [p1, p2, p3, p4], co_optimise: true}   # Fig. 7 and beyond
   compare_with_table2: true
 spool:
   design: nonlinear

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pnsa_cli.trajectory.cost import TrajectoryCost
-from pnsa_cli.trajectory.designs import compare_designs, constrained_spring, lambda_sweep, spring_options
+from pnsa_cli.trajectory.designs import compare_designs, constrained_cost, constrained_spring, lambda_sweep, spring_options
 from pnsa_cli.trajectory.hermite_traj import evaluate, parameterize, peak_speed, time_grid
 from pnsa_cli.trajectory.initial import initial_trajectory
 from pnsa_cli.trajectory.optimize import multistart, optimize_trajectory, range_constraints, velocity_constraints
@@ -172,3 +172,22 @@ def test_fig7_constraint_holds_at_p1_to_p4(setup):
     # where it violates it the constraint must be active, and constraining can only cost more
     assert np.all(cs.active[cs.unconstrained_stiffness_at_points < 0.05])
     assert cs.C >= cs.C_unconstrained - 1e-12
+
+
+def test_cooptimising_the_trajectory_with_the_fig7_bounds_lowers_the_constrained_cost(setup):
+    # the outer SQP with the stiffness QP inside: from the fixed trajectory it can only go down, and the
+    # bounds still hold at the new optimum (they sit at stop-window angles, which the task fixes)
+    robot, W, g, par, X0 = setup
+    cost = TrajectoryCost(robot, g, spring_options("nonlinear", robot.q_lower, robot.q_upper, 6, 0.2))
+    pts = [w.q_bar[0] for w in W[:4]]
+    con = constrained_cost(cost, pts, 0.05)
+    fixed = constrained_spring(cost, X0, pts, 0.05)
+    opt = optimize_trajectory(con, par, X0, robot.q_lower, robot.q_upper, maxiter=30)
+    after = constrained_spring(cost, opt.X, pts, 0.05)
+    assert after.C == pytest.approx(opt.result.C, rel=1e-12)
+    assert after.C < 0.9 * fixed.C
+    assert np.all(after.stiffness_at_points >= 0.05 - 1e-8)
+    assert after.C >= after.C_unconstrained - 1e-12
+    # the report-grid figures of the constrained design are filled in
+    assert after.mean_abs_u.shape == (3,) and np.all(after.mean_abs_u > 0)
+    assert after.C11 > 0
