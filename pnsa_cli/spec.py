@@ -258,6 +258,13 @@ class Dynamics(Section):
 
     efficiency: float = quantity("1", "Drive-train efficiency, motor to slider (C.8: 0.9 x 0.9)", 0.81, gt=0, le=1)
     samples: int = count("Output samples per simulated time series", 801, ge=11, le=100_001)
+    stop_restitution: float = quantity(
+        "1",
+        "Restitution of the knee's stop at q = 0 (used when mechanism.unilateral): rebound speed / impact speed, 0 = plastic",
+        0.0,
+        ge=0,
+        lt=1,
+    )
     step: Step = Field(default_factory=Step, description="Step responses (9), (14)")
     sea_grid: SeaGrid = Field(default_factory=SeaGrid, description="SEA stability comparison grid")
     stance: Stance = Field(default_factory=Stance, description="Stance task (Fig. 7 analogue)")

@@ -143,6 +143,17 @@ DYN_STIFFNESS_MIN_ANGLE = 1e-6
 # The swing task says the knee "left the origin" when q exceeds this flexion [rad] (about 2.9 deg);
 # the same threshold crossed downwards marks the return, so the hysteresis is threshold-consistent.
 DYN_SWING_LEAVE_ANGLE = 0.05
+# Joint stop (knee tasks): a rebound slower than this ends in rest against the stop [rad/s]; more
+# impacts than the cap in one task means chattering the model cannot resolve (NumericsError); while
+# resting, the integrator's step is at most this fraction of the slider segment, so a release (net
+# torque turning positive) inside a segment is not stepped over.
+DYN_STOP_REST_SPEED = 1e-6
+# A flight that starts on the stop at rest (a release, a touch with the net moment pulling away) has
+# lifted off once q > q_stop + this [rad]; until then only q < q_stop - this counts as an impact, so
+# the first rounding error below q_stop is not a new impact at the same instant.
+DYN_STOP_CONTACT_SLOP = 1e-12
+DYN_STOP_MAX_IMPACTS = 1000
+DYN_STOP_REST_MAX_STEP_FRACTION = 1.0 / 200.0
 
 # --- mechanisms (exact large-deflection models: leaf_spring, cam, composite, equilibria, calibration) ---
 # Fixed-step RK4 steps along the active leaf for the elastica shooting; the discretisation error of

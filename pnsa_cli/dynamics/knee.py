@@ -19,6 +19,13 @@ downward vertical is phi_t - q and gravity gives tau = m g l sin(phi_t - q): it 
 the shank points forward (the symmetry-breaking 'imperfection' of Section III) and resists flexion past
 q = phi_t. Defaults: a light shank m = 0.3 kg, l = 0.15 m, J = (4/3) m l^2 (uniform rod of length 2 l),
 phi_t = 0.3 rad, b = 0.1 N m s/rad, slider 0.78 -> 0 -> 1.
+
+Unilateral joint (Section III: "a unilateral actuator, i.e., q >= 0"; the knee of Section V cannot
+hyperextend): with a `JointStop` the joint is a hybrid system. Free flight integrates the equation
+above until q reaches the stop from above; the impact is rigid with Newton's restitution,
+q'+ = -e q'- (e = 0: plastic); a rebound slower than DYN_STOP_REST_SPEED is rest. At rest the stop
+carries the net moment pushing into it, stop torque = -(f_a + tau_load) >= 0, and the joint leaves
+when f_a(q_stop, q_m(t)) + tau_load(q_stop) turns positive (a terminal event on the slider's motion).
 """
 
 from __future__ import annotations
@@ -97,6 +104,19 @@ class SliderProfile:
         return self._eval(t)[1]
 
 
+# ----------------------------------------------------------------------------- joint stop
+@dataclass(frozen=True)
+class JointStop:
+    """A unilateral stop q >= q_stop [rad] with restitution e in [0, 1) (module docstring)."""
+
+    q_stop: float = 0.0
+    restitution: float = 0.0
+
+    def __post_init__(self):
+        if not 0.0 <= self.restitution < 1.0:
+            raise ValueError(f"restitution must lie in [0, 1), got {self.restitution}")
+
+
 # ----------------------------------------------------------------------------- task parameters
 @dataclass(frozen=True)
 class StanceParams:
@@ -162,7 +182,9 @@ class TaskResult:
     task: "stance" | "swing". torque: actuator torque f_a [Nm]; load_moment: tau_load(q) [Nm];
     stiffness_estimate: M / q [Nm/rad] with M = load_moment (stance) and stiffness_valid where |q| is
     large enough; actuator_stiffness: k_a(q, q_m) of the map [Nm/rad]; motor_force F_m [N];
-    power_mechanical = F_m L0 dq_m/dt [W]; power_electrical through the drive efficiency [W].
+    power_mechanical = F_m L0 dq_m/dt [W]; power_electrical through the drive efficiency [W];
+    at_stop: resting on the joint stop (bool); stop_torque: moment the stop carries [Nm] (>= 0, zero in
+    flight); impacts: number of impacts on the stop (all zero/False without a stop).
     """
 
     task: str
@@ -179,6 +201,9 @@ class TaskResult:
     motor_force: np.ndarray
     power_mechanical: np.ndarray
     power_electrical: np.ndarray
+    at_stop: np.ndarray | None = None
+    stop_torque: np.ndarray | None = None
+    impacts: int = 0
 
 
 @dataclass(frozen=True)
@@ -215,65 +240,143 @@ def _simulate(
     progress,
     method: str,
     extra_events=(),
+    stop: JointStop | None = None,
 ):
     t_eval = np.linspace(0.0, profile.duration, n)
     rhs = torque_map_rhs(tmap, J, b, lambda t: float(profile.position(t)), load=lambda q: float(load(q)))
     exit_event = map_exit_event(tmap, lambda t, x: float(profile.position(t)))
+    n_extra = len(extra_events)
+    ev_t, ev_y = [[] for _ in extra_events], [[] for _ in extra_events]
+    ts, ys, rest = [], [], []
+
+    def keep(t, y, resting):
+        # every piece starts where the previous one ended: that sample is kept once
+        drop = 1 if ts else 0
+        ts.append(np.asarray(t, float)[drop:])
+        ys.append(np.asarray(y, float).reshape(2, -1)[:, drop:])
+        rest.append(np.full(ts[-1].size, resting))
+
+    if stop is not None:
+        q_s = stop.q_stop
+
+        def net_at_stop(t, x=None):
+            return float(tmap.torque(q_s, float(profile.position(t)))) + float(load(q_s))
+
+        def impact(t, x):
+            return x[0] - q_s
+
+        def guard(t, x):  # impact while lifting off
+            return x[0] - q_s + tol.DYN_STOP_CONTACT_SLOP
+
+        def lift(t, x):
+            return x[0] - q_s - tol.DYN_STOP_CONTACT_SLOP
+
+        impact.terminal, impact.direction = True, -1
+        guard.terminal, guard.direction = True, -1
+        lift.terminal, lift.direction = True, 1
+        net_at_stop.terminal, net_at_stop.direction = True, 1
+        resting = q0 <= q_s and net_at_stop(0.0) <= 0.0
+        x = np.array([q_s, 0.0]) if resting or q0 < q_s else np.array([q0, 0.0])
+    else:
+        resting = False
+        x = np.array([q0, 0.0])
+    lifting = stop is not None and not resting and x[0] <= q_s + tol.DYN_STOP_CONTACT_SLOP
+    impacts = 0
     bps = profile.breakpoints()
-    x = np.array([q0, 0.0])
-    ts, ys, ev_t, ev_y = [], [], [[] for _ in extra_events], [[] for _ in extra_events]
     segments = [(a, c) for a, c in zip(bps[:-1], bps[1:], strict=True) if c > a]
     for k, (a, c) in enumerate(segments):
-        inside = t_eval[(t_eval > a) & (t_eval < c)]
-        seg_t = np.concatenate(([a], inside, [c]))
-        sol = integrate(
-            rhs,
-            x,
-            seg_t,
-            f"the {task} task (t in [{a:.3g}, {c:.3g}] s)",
-            events=[exit_event, *extra_events],
-            method=method,
-        )
-        if sol.status == 1 and sol.t_events[0].size:
-            te = float(sol.t_events[0][0])
-            raise NumericsError(
-                f"the knee left the torque map's grid (q in {tmap.q_range}, q_m in {tmap.q_m_range}) "
-                f"at t = {te:.4g} s, q = {sol.y_events[0][0][0]:.4g} rad of the {task} task"
-            )
-        for j in range(len(extra_events)):
-            ev_t[j].extend(sol.t_events[1 + j])
-            ev_y[j].extend(sol.y_events[1 + j])
-        keep = slice(0 if k == 0 else 1, None)
-        ts.append(sol.t[keep])
-        ys.append(sol.y[:, keep])
-        x = sol.y[:, -1]
+        t0 = a
+        while t0 < c:
+            span = np.concatenate(([t0], t_eval[(t_eval > t0) & (t_eval < c)], [c]))
+            where = f"the {task} task (t in [{t0:.3g}, {c:.3g}] s)"
+            if resting and net_at_stop(t0) > 0.0:
+                resting = False  # the slider moved while no sample fell in between: leave at once
+            if resting:
+                sol = integrate(
+                    lambda t, x: np.zeros(2), x, span, where, events=[net_at_stop], method=method,
+                    max_step=(c - a) * tol.DYN_STOP_REST_MAX_STEP_FRACTION,
+                )  # fmt: skip
+                if sol.t_events[0].size:
+                    tr = float(sol.t_events[0][0])
+                    keep(np.append(sol.t[sol.t < tr], tr), np.tile([[q_s], [0.0]], (1, int(np.sum(sol.t < tr)) + 1)), True)
+                    resting, lifting, t0 = False, True, tr
+                    continue
+                keep(sol.t, sol.y, True)
+                t0 = c
+                continue
+            events = [exit_event, *extra_events] + ([] if stop is None else [guard, lift] if lifting else [impact])
+            sol = integrate(rhs, x, span, where, events=events, method=method)
+            if sol.t_events[0].size:
+                te = float(sol.t_events[0][0])
+                raise NumericsError(
+                    f"the knee left the torque map's grid (q in {tmap.q_range}, q_m in {tmap.q_m_range}) "
+                    f"at t = {te:.4g} s, q = {sol.y_events[0][0][0]:.4g} rad of the {task} task"
+                )
+            for j in range(n_extra):
+                ev_t[j].extend(sol.t_events[1 + j])
+                ev_y[j].extend(sol.y_events[1 + j])
+            if stop is not None and sol.t_events[1 + n_extra].size:
+                te = float(sol.t_events[1 + n_extra][0])
+                v_minus = float(sol.y_events[1 + n_extra][0][1])
+                before = sol.t < te
+                keep(np.append(sol.t[before], te), np.column_stack([sol.y[:, before], [q_s, v_minus]]), False)
+                impacts += 1
+                if impacts > tol.DYN_STOP_MAX_IMPACTS:
+                    raise NumericsError(f"the knee chatters on its stop (more than {tol.DYN_STOP_MAX_IMPACTS} impacts) in {where}")
+                v_plus = -stop.restitution * v_minus
+                if v_plus < tol.DYN_STOP_REST_SPEED:
+                    resting = net_at_stop(te) <= 0.0
+                    lifting = not resting
+                    x = np.array([q_s, 0.0])
+                else:
+                    lifting = False
+                    x = np.array([q_s, v_plus])
+                t0 = te
+                continue
+            if lifting and sol.t_events[2 + n_extra].size:
+                tl = float(sol.t_events[2 + n_extra][0])
+                before = sol.t < tl
+                keep(np.append(sol.t[before], tl), np.column_stack([sol.y[:, before], sol.y_events[2 + n_extra][0]]), False)
+                lifting, x, t0 = False, np.asarray(sol.y_events[2 + n_extra][0], float), tl
+                continue
+            keep(sol.t, sol.y, False)
+            x = sol.y[:, -1]
+            t0 = c
         if progress is not None:
             progress(k + 1, len(segments))
     t = np.concatenate(ts)
     y = np.concatenate(ys, axis=1)
+    at_stop = np.concatenate(rest)
     q, qd = y
     qm = profile.position(t)
     qmd = profile.velocity(t)
     tau = tmap.torque(q, qm)
     M = load(q)
+    stop_torque = np.where(at_stop, np.maximum(0.0, -(tau + M)), 0.0)
     valid = np.abs(q) > tol.DYN_STIFFNESS_MIN_ANGLE
     k_est = np.where(valid, M / np.where(valid, q, 1.0), np.nan)
     F_m = tmap.motor_force(q, qm)
     P = slider_power(F_m, qmd, L0)
     result = TaskResult(
-        task, t, qm, qmd, q, qd, tau, M, k_est, valid, tmap.stiffness(q, qm), F_m, P, electrical_power(P, efficiency)
-    )
+        task, t, qm, qmd, q, qd, tau, M, k_est, valid, tmap.stiffness(q, qm), F_m, P, electrical_power(P, efficiency),
+        at_stop=at_stop, stop_torque=stop_torque, impacts=impacts,
+    )  # fmt: skip
     return result, ev_t, ev_y
 
 
-def _initial_posture(tmap: TorqueMap, load: Callable, q_m0: float, q_near: float, task: str) -> float:
+def _initial_posture(tmap: TorqueMap, load: Callable, q_m0: float, q_near: float, task: str, stop: JointStop | None = None) -> float:
     require_inside(tmap, q_near, q_m0, f"the start of the {task} task")
     q_lo, q_hi = tmap.q_range
+    if stop is not None:
+        q_lo = max(q_lo, stop.q_stop)
+        q_near = max(q_near, stop.q_stop)
     net = lambda s: tmap.torque(s, np.full_like(s, q_m0)) + load(s)  # noqa: E731
     # Released at rest from q_near, the joint moves with the net moment to the first stable posture on
     # that side; the nearest stable root overall can lie against the load (regression: the stance task
     # started at -0.51 rad against its +0.1 Nm extra moment and ended on the other branch).
     push = float(net(np.array([q_near]))[0])
+    if stop is not None and push <= 0.0 and q_near <= stop.q_stop:
+        return stop.q_stop  # pressed against the stop: resting there
     if push > 0.0:
         q0, found = stable_equilibrium(net, q_near, q_hi, q_near)
     elif push < 0.0:
@@ -294,14 +397,16 @@ def simulate_stance(
     n: int = tol.DYN_N_SAMPLES,
     progress: Callable[[int, int], None] | None = None,
     method: str = "DOP853",
+    stop: JointStop | None = None,
 ) -> TaskResult:
     """Stance (stabilisation) task of Section V-A on a torque map, starting at rest in static equilibrium.
 
     Returns the `TaskResult` with the paper's stiffness estimate M / q (Fig. 7(c) analogue).
     Raises NumericsError when no stable posture exists at the start or the joint leaves the map.
+    stop: the unilateral joint stop, or None for a joint free on both sides.
     """
     q_m0 = float(params.profile.position(0.0))
-    q0 = _initial_posture(tmap, params.load, q_m0, 0.0, "stance")
+    q0 = _initial_posture(tmap, params.load, q_m0, 0.0, "stance", stop)
     res, _, _ = _simulate(
         "stance",
         tmap,
@@ -315,6 +420,7 @@ def simulate_stance(
         n,
         progress,
         method,
+        stop=stop,
     )
     return res
 
@@ -326,6 +432,7 @@ def simulate_swing(
     progress: Callable[[int, int], None] | None = None,
     method: str = "DOP853",
     leave_angle: float = tol.DYN_SWING_LEAVE_ANGLE,
+    stop: JointStop | None = None,
 ) -> SwingResult:
     """Swing task of Section V-B on a torque map (Fig. 8 analogue): flexion through the bifurcation and back.
 
@@ -333,7 +440,7 @@ def simulate_swing(
     measured with the flexion threshold leave_angle [rad] (see `SwingResult`).
     """
     q_m0 = float(params.profile.position(0.0))
-    q0 = _initial_posture(tmap, params.load, q_m0, 0.0, "swing")
+    q0 = _initial_posture(tmap, params.load, q_m0, 0.0, "swing", stop)
     if q0 >= leave_angle:
         raise NumericsError(
             f"the knee starts flexed ({q0:.3g} rad >= leave_angle); raise q_m at the start or the threshold"
@@ -356,6 +463,7 @@ def simulate_swing(
         progress,
         method,
         extra_events=(crossing,),
+        stop=stop,
     )
     times = np.sort(np.asarray(ev_t[0], float))
     # crossings alternate up/down starting from below the threshold

@@ -77,7 +77,7 @@ def _times(t_end: float, n: int) -> np.ndarray:
     return np.linspace(0.0, t_end, n)
 
 
-def integrate(rhs, x0, t_eval, where: str, events=None, method: str = "DOP853", rtol=None, atol=None):
+def integrate(rhs, x0, t_eval, where: str, events=None, method: str = "DOP853", rtol=None, atol=None, max_step=np.inf):
     """solve_ivp over t_eval with the dynamics tolerances; raises NumericsError if the solver fails."""
     sol = solve_ivp(
         rhs,
@@ -88,6 +88,7 @@ def integrate(rhs, x0, t_eval, where: str, events=None, method: str = "DOP853", 
         events=events,
         rtol=tol.DYN_IVP_RTOL if rtol is None else rtol,
         atol=tol.DYN_IVP_ATOL if atol is None else atol,
+        max_step=max_step,
     )
     if sol.status < 0:
         raise NumericsError(f"ODE integration failed ({sol.message}) in {where}")

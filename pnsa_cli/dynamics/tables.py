@@ -41,7 +41,7 @@ def sea_stability_columns(t: SEAStabilityTable) -> dict[str, np.ndarray]:
 
 def task_columns(r: TaskResult) -> dict[str, np.ndarray]:
     """task, t [s], q_m, q [rad], stiffness_estimate [Nm/rad], stiffness_valid, motor_force [N], power [W]
-    (electrical), plus torque [Nm] and power_mechanical [W]."""
+    (electrical), plus torque [Nm], power_mechanical [W], at_stop (bool) and stop_torque [Nm]."""
     return {
         "task": np.full(r.t.size, r.task),
         "t": r.t,
@@ -53,4 +53,6 @@ def task_columns(r: TaskResult) -> dict[str, np.ndarray]:
         "power": r.power_electrical,
         "torque": r.torque,
         "power_mechanical": r.power_mechanical,
+        "at_stop": np.zeros(r.t.size, bool) if r.at_stop is None else r.at_stop,
+        "stop_torque": np.zeros(r.t.size) if r.stop_torque is None else r.stop_torque,
     }

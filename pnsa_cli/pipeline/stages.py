@@ -637,6 +637,7 @@ def dynamics(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutpu
     d = spec.dynamics
     L0 = calibrated_params(inputs["calibration"])[0].L0  # the leaf length the torque map was computed with
     tmap = torque_map_from(inputs["mechanism"])
+    stop = knee.JointStop(0.0, d.stop_restitution) if spec.mechanism.unilateral else None  # Section III: q >= 0
     st = d.step
     profile = lambda m: knee.SliderProfile(tuple(m.levels), tuple(m.holds), tuple(m.ramps))  # noqa: E731
     swing_params = knee.SwingParams(m=d.swing.mass, l=d.swing.com_distance, thigh_angle=d.swing.thigh_angle, b=d.swing.damping, L0=L0,
@@ -653,9 +654,9 @@ def dynamics(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutpu
         tmap,
         knee.StanceParams(m=d.stance.mass, l=d.stance.com_distance, M_ext=d.stance.extra_moment, b=d.stance.damping, L0=L0,
                           efficiency=d.efficiency, profile=profile(d.stance.slider)),
-        n=d.samples, progress=progress("stance task"),
+        n=d.samples, progress=progress("stance task"), stop=stop,
     )  # fmt: skip
-    swing = knee.simulate_swing(tmap, swing_params, n=d.samples, progress=progress("swing task"))
+    swing = knee.simulate_swing(tmap, swing_params, n=d.samples, progress=progress("swing task"), stop=stop)
     km = power.knee_metrics(stance, swing.series, sea)
     step_frame = pd.concat([pd.DataFrame(step_columns(r)) for r in steps], ignore_index=True)
     task_frame = pd.concat([pd.DataFrame(task_columns(stance)), pd.DataFrame(task_columns(swing.series))], ignore_index=True)
@@ -700,8 +701,11 @@ def dynamics(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutpu
                 "power": "W",
                 "torque": "Nm",
                 "power_mechanical": "W",
+                "at_stop": "bool",
+                "stop_torque": "Nm",
             },
-            "knee tasks on the exact PNSA; power is electrical through the drive efficiency",
+            "knee tasks on the exact PNSA; power is electrical through the drive efficiency; at_stop: resting on the "
+            "joint stop at q = 0 (mechanism.unilateral), which then carries stop_torque",
         ),
     }
     free = (st.alpha, st.beta, st.k_0)
@@ -745,6 +749,10 @@ def dynamics(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutpu
         Metric("swing_left_origin", float(swing.left_origin), "bool", "the knee flexed through the bifurcation"),
         Metric("swing_returned", float(swing.returned), "bool", "the knee came back to the origin"),
     ]
+    if stop is not None:
+        for name, r in (("stance", stance), ("swing", swing.series)):
+            metrics.append(Metric(f"{name}_stop_impacts", float(r.impacts), "1", "impacts on the joint stop at q = 0"))
+            metrics.append(Metric(f"{name}_stop_torque_max", float(np.max(r.stop_torque)), "Nm", "largest moment the stop carried"))
     if swing.left_origin:
         metrics.append(Metric("swing_q_m_leave", swing.q_m_leave, "1", "slider position when the knee left the origin"))
     if swing.returned:
@@ -754,6 +762,12 @@ def dynamics(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutpu
         f"Stance: load {d.stance.mass:g} kg at {d.stance.com_distance:g} m plus {d.stance.extra_moment:g} Nm; swing: shank {d.swing.mass:g} kg at "
         f"{d.swing.com_distance:g} m, thigh {np.degrees(d.swing.thigh_angle):.0f} deg forward. The paper gives none of these: compare shapes. "
         f"The PNSA slider step drives the swing shank (J = {swing_params.inertia:.3g} kg m^2).",
+        (
+            f"The knee has a stop at q = 0 (mechanism.unilateral; restitution {d.stop_restitution:g}): swing {swing.series.impacts} "
+            f"impact(s), stance {stance.impacts}."
+            if stop is not None
+            else "No joint stop (mechanism.unilateral: false): the knee may hyperextend (q < 0)."
+        ),
         "The printed SEA bounds agree with the eigenvalue computation to "
         f"{max(km.sea_bound_max_rel_error_free, km.sea_bound_max_rel_error_contact):.1e} (relative, whole grid).",
     ]

@@ -115,3 +115,101 @@ def test_swing_on_prototype_cubic_map_leaves_the_map():
     p = SwingParams(m=0.05, profile=SliderProfile(levels=(0.78, 0.0, 0.9), holds=(0.1, 2.0, 0.1), ramps=(0.5, 0.5)))
     with pytest.raises(NumericsError, match="left the torque map"):
         simulate_swing(m, p, n=101)
+
+
+# ----------------------------------------------------------------------------- the unilateral stop
+# A linear spring whose centre c(q_m) = q_m - 0.5 follows the slider: tau = -K (q - c). With a constant
+# load the free flight is a harmonic oscillation in closed form, so impact times and speeds, rest and
+# release can be checked against formulas rather than against a second run of the same integrator.
+K_LIN, J_LIN = 8.0, 0.02
+OMEGA = np.sqrt(K_LIN / J_LIN)
+
+
+@pytest.fixture(scope="module")
+def linear_map():
+    from pnsa_cli.dynamics.models import TorqueMap
+
+    q = np.linspace(-1.5, 1.5, 61)
+    q_m = np.linspace(0.0, 1.0, 21)
+    return TorqueMap.from_function(lambda Q, QM: -K_LIN * (Q - (QM - 0.5)), q, q_m)  # bicubic: exact for this map
+
+
+def _linear_task(levels, holds, ramps):
+    # m = 0: the stance load is the constant M_ext (here none); J explicit, no damping
+    return StanceParams(m=0.0, l=1.0, M_ext=0.0, J=J_LIN, b=0.0, profile=SliderProfile(levels, holds, ramps))
+
+
+def test_stop_changes_nothing_when_never_reached(linear_map):
+    from pnsa_cli.dynamics.knee import JointStop
+
+    params = _linear_task((1.0, 0.8), (0.2, 0.5), (0.3,))  # centre 0.5 -> 0.3: stays far above q = 0
+    free = simulate_stance(linear_map, params, n=201)
+    held = simulate_stance(linear_map, params, n=201, stop=JointStop(0.0, 0.0))
+    np.testing.assert_array_equal(free.q, held.q)
+    assert held.impacts == 0 and not held.at_stop.any() and not held.stop_torque.any()
+
+
+@pytest.mark.parametrize("e", [0.0, 0.5])
+def test_impact_time_speed_and_rebound_match_the_harmonic_solution(linear_map, e):
+    from pnsa_cli.dynamics.knee import JointStop
+
+    # centre 0.5 -> -0.3 in 1 ms, then hold: from there on a free oscillation about c = -0.3 until q = 0
+    params = _linear_task((1.0, 0.2), (0.1, 0.6), (1e-3,))
+    t1 = 0.1 + 1e-3
+    free = simulate_stance(linear_map, params, n=601)
+    k1 = int(np.argmin(np.abs(free.t - t1)))
+    assert free.t[k1] == pytest.approx(t1, abs=1e-12)  # the ramp's end is a sample
+    c = -0.3
+    a, b = free.q[k1] - c, free.q_dot[k1] / OMEGA  # q = c + a cos(w s) + b sin(w s), s = t - t1
+    amp, phase = np.hypot(a, b), np.arctan2(b, a)
+    s_hit = (np.arccos(-c / amp) + phase) / OMEGA  # first s > 0 with q = 0 on the way down
+    v_hit = -amp * OMEGA * np.sin(OMEGA * s_hit - phase)
+    assert v_hit < 0
+
+    held = simulate_stance(linear_map, params, n=601, stop=JointStop(0.0, e))
+    hits = np.flatnonzero((held.q == 0.0) & (held.q_dot < 0))
+    assert hits.size >= 1
+    assert held.t[hits[0]] == pytest.approx(t1 + s_hit, abs=1e-7)
+    assert held.q_dot[hits[0]] == pytest.approx(v_hit, rel=1e-6)
+    assert np.all(held.q >= -1e-12)  # never through the stop
+    if e == 0.0:
+        assert held.impacts == 1
+        rest = held.t > held.t[hits[0]]
+        assert held.at_stop[rest].all()
+        # at rest the stop carries the spring's pull towards c < 0: K |c|
+        np.testing.assert_allclose(held.stop_torque[rest], K_LIN * 0.3, rtol=1e-9)
+    else:
+        # rebound at e |v|: in the phase plane (q - c, q'/w) the flight is the arc of the circle about
+        # the centre with q - c > -c, from angle atan2(v+/w, -c) to its mirror image, run clockwise at
+        # rate w: s2 = 2 atan2(v+/w, -c) / w, hitting again at -v+
+        v_plus = -e * v_hit
+        s2 = 2.0 * np.arctan2(v_plus / OMEGA, -c) / OMEGA
+        assert held.t[hits[1]] - held.t[hits[0]] == pytest.approx(s2, abs=1e-7)
+        assert held.q_dot[hits[1]] == pytest.approx(-v_plus, rel=1e-6)
+        assert held.impacts > 10  # a geometric series of bounces, cut at DYN_STOP_REST_SPEED
+        assert held.at_stop[-1] and held.stop_torque[-1] == pytest.approx(K_LIN * 0.3, rel=1e-9)
+
+
+def test_resting_knee_leaves_the_stop_when_the_net_moment_turns_positive(linear_map):
+    from pnsa_cli.dynamics.knee import JointStop
+
+    # starts pressed on the stop (centre -0.4); the slider ramps the centre to +0.4: the net moment at
+    # q = 0 is K c(q_m(t)), zero at the ramp's midpoint (the quintic passes 0.5 at half time)
+    params = _linear_task((0.1, 0.9), (0.2, 0.5), (0.4,))
+    held = simulate_stance(linear_map, params, n=401, stop=JointStop(0.0, 0.0))
+    assert held.at_stop[0] and held.q[0] == 0.0
+    last = np.flatnonzero(held.at_stop)[-1]
+    assert held.t[last] == pytest.approx(0.2 + 0.2, abs=1e-7)
+    assert held.stop_torque[last] == pytest.approx(0.0, abs=1e-6)
+    assert np.all(held.q[: last + 1] == 0.0)
+    assert held.q[-1] > 0.1 and held.impacts == 0
+    # while resting, the stop torque is -K c(q_m(t)), read off the slider position
+    rest = held.at_stop
+    np.testing.assert_allclose(held.stop_torque[rest], np.maximum(0.0, K_LIN * -(held.q_m[rest] - 0.5)), atol=1e-9)
+
+
+def test_restitution_outside_zero_one_is_rejected():
+    from pnsa_cli.dynamics.knee import JointStop
+
+    with pytest.raises(ValueError, match="restitution"):
+        JointStop(0.0, 1.0)

@@ -73,7 +73,7 @@ DOCUMENTED = {
     ("dynamics", "sea_stability"): {"alpha": None, "beta": None, "k0": None, "case": None, "k_max_computed": None,
                                     "k_max_printed": None},
     ("dynamics", "tasks"): {"task": None, "t": "s", "q_m": None, "q": "rad", "stiffness_estimate": "Nm/rad",
-                            "motor_force": "N", "power": "W"},
+                            "motor_force": "N", "power": "W", "at_stop": "bool", "stop_torque": "Nm"},
 }
 
 
@@ -315,6 +315,23 @@ def test_swing_task_leaves_the_origin_and_returns(run):
     q_m0 = run.metrics("mechanism")["q_m0_exact"]
     assert m["swing_q_m_leave"] < q_m0 + 0.15 and m["swing_q_m_return"] > m["swing_q_m_leave"]
     assert m["swing_hysteresis"] == pytest.approx(m["swing_q_m_return"] - m["swing_q_m_leave"], abs=1e-12)
+
+
+def test_unilateral_knee_never_hyperextends_and_the_stop_carries_only_compression(run):
+    # mechanism.unilateral (default true): the knee tasks have a stop at q = 0 (Section III, q >= 0).
+    # Without it the swing of this spec dips to about -0.05 rad on its way back (measured before the stop).
+    m = run.metrics("dynamics")
+    tasks = run.table("dynamics", "tasks")
+    assert tasks.q.min() >= -1e-12
+    assert (tasks.stop_torque >= 0).all()
+    assert (tasks.stop_torque[~tasks.at_stop] == 0).all()
+    for name in ("stance", "swing"):
+        sel = tasks[tasks.task == name]
+        assert m[f"{name}_stop_impacts"] >= 0 and m[f"{name}_stop_torque_max"] == pytest.approx(float(sel.stop_torque.max()))
+        # resting on the stop means q = 0, q' = 0 and a net moment pressing into it: f_a + load = -stop torque <= 0
+        rest = sel[sel.at_stop]
+        assert (rest.q == 0).all()
+    assert m["swing_stop_impacts"] >= 1  # the returning shank reaches the stop
 
 
 def test_sea_printed_bounds_match_the_eigenvalue_computation(run):
