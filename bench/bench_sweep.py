@@ -12,7 +12,9 @@
    over the rounds are reported and the target is judged on the median speedup. The per-point
    slowdown (mean point time in the bare processes / in the serial run) says how much slower one
    point runs while the other vCPU runs one too; it, not the executor, is what separates the ceiling
-   from 2.
+   from 2. An interference probe runs the 8 points in-process alone and beside a pure-Python counting
+   loop on the other vCPU, and times that loop on two processes: on a machine whose vCPUs are two
+   free cores the slowdown is ~1 and the loop scales ~2.
    Sweep figures are off (they are drawn in the parent after the points, the same for both); stage
    figures are on (part of each point).
 2. Executor overhead: the same 16 points as cache hits (the cheapest possible point, so the
@@ -26,6 +28,7 @@ Timed in this process; results go to bench/results/sweep.json.
 from __future__ import annotations
 
 import os
+import queue
 import signal
 import statistics
 import sys
@@ -54,6 +57,7 @@ SCALING_GRID = "actuator.cam.k_c=16000:30000:8"
 OVERHEAD_GRID = "actuator.cam.k_c=16000:31000:16"
 TARGET_SPEEDUP = 1.8
 ROUNDS = 3
+BARE_TIMEOUT_S = 600.0
 
 
 def sweep(grid: str):
@@ -76,7 +80,8 @@ def timed(prepared, out: Path, executor) -> tuple[float, float, object]:
 def _bare_worker(tasks: list[PointTask], results) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     limit_blas_threads(SWEEP_WORKER_BLAS_THREADS)  # what the pool's workers do too
-    results.put([run_point(t).seconds for t in tasks])
+    done = [run_point(t) for t in tasks]
+    results.put([r.seconds if r.status == "complete" else None for r in done])
 
 
 def bare(prepared, out: Path) -> tuple[float, list[float]]:
@@ -90,21 +95,31 @@ def bare(prepared, out: Path) -> tuple[float, list[float]]:
     procs = [ctx.Process(target=_bare_worker, args=(tasks[k::2], results)) for k in range(2)]
     for proc in procs:
         proc.start()
-    seconds = [x for _ in procs for x in results.get()]
+    try:  # a worker that dies never answers: wait for a generous multiple of a point's time, not forever
+        seconds = [x for _ in procs for x in results.get(timeout=BARE_TIMEOUT_S)]
+    except queue.Empty:
+        raise RuntimeError("a bare benchmark process died without a result") from None
     for proc in procs:
         proc.join()
     wall = time.perf_counter() - t0
-    if any(proc.exitcode != 0 for proc in procs) or len(seconds) != len(tasks):
-        raise RuntimeError("a bare benchmark process failed")
+    if any(proc.exitcode != 0 for proc in procs) or len(seconds) != len(tasks) or None in seconds:
+        raise RuntimeError("a bare benchmark process failed a point")  # a failed point is fast: no ceiling from it
     return wall, seconds
 
 
-def scaling_round(prepared) -> dict[str, float]:
-    """One round: serial sweep, 2-worker pool sweep, bare 2-process ceiling, each on fresh folders."""
+def scaling_round(prepared, reverse: bool) -> dict[str, float]:
+    """One round: serial sweep, 2-worker pool sweep, bare 2-process ceiling, each on fresh folders
+    (in the reverse order every other round, so a drift of the machine's speed favours none)."""
     with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b, tempfile.TemporaryDirectory() as c:
-        _, serial, r1 = timed(prepared, Path(a), InProcessExecutor())
-        pool_start, pool, r2 = timed(prepared, Path(b), ProcessPoolExecutor(2))
-        bare_wall, bare_seconds = bare(prepared, Path(c))
+        jobs = {
+            "serial": lambda: timed(prepared, Path(a), InProcessExecutor()),
+            "pool": lambda: timed(prepared, Path(b), ProcessPoolExecutor(2)),
+            "bare": lambda: bare(prepared, Path(c)),
+        }
+        got = {name: jobs[name]() for name in (reversed(list(jobs)) if reverse else jobs)}
+    _, serial, r1 = got["serial"]
+    pool_start, pool, r2 = got["pool"]
+    bare_wall, bare_seconds = got["bare"]
     for r in (r1, r2):
         if r.counts.done != 8 or r.counts.cached != 0:
             raise RuntimeError(f"benchmark sweep did not compute 8 points: {r.counts}")
@@ -124,11 +139,65 @@ def scaling_round(prepared) -> dict[str, float]:
     }
 
 
+def _count(n: int) -> int:
+    total = 0
+    for i in range(n):
+        total += i
+    return total
+
+
+def _count_forever(stop) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    while not stop.is_set():
+        _count(200_000)
+
+
+def interference(prepared) -> dict[str, float]:
+    """What the second vCPU costs the first: the 8 points in-process, alone and beside a pure-Python
+    counting loop on the other vCPU, and how that loop itself scales on two processes."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("fork")
+    with tempfile.TemporaryDirectory() as a:
+        _, alone, _ = timed(prepared, Path(a), InProcessExecutor())
+    stop = ctx.Event()
+    loop = ctx.Process(target=_count_forever, args=(stop,))
+    loop.start()
+    try:
+        with tempfile.TemporaryDirectory() as b:
+            _, beside, _ = timed(prepared, Path(b), InProcessExecutor())
+    finally:
+        stop.set()
+        loop.join()
+    n, jobs = 5_000_000, 4
+    t0 = time.perf_counter()
+    for _ in range(jobs):
+        _count(n)
+    serial = time.perf_counter() - t0
+    with ctx.Pool(2) as pool:
+        pool.map(_count, [1, 1])
+        t0 = time.perf_counter()
+        pool.map(_count, [n] * jobs)
+        parallel = time.perf_counter() - t0
+    return {
+        "points_alone_s": round(alone, 3),
+        "points_beside_counting_loop_s": round(beside, 3),
+        "slowdown_beside_counting_loop": round(beside / alone, 3),
+        "counting_loop_two_process_speedup": round(serial / parallel, 3),
+    }
+
+
 def main() -> None:
     scaling = sweep(SCALING_GRID)
+    probe = interference(scaling)
+    print(
+        f"  a point runs {probe['slowdown_beside_counting_loop']:.2f}x slower beside a counting loop, which itself "
+        f"scales {probe['counting_loop_two_process_speedup']:.2f}x on two processes",
+        flush=True,
+    )
     rounds = []
     for k in range(ROUNDS):
-        rounds.append(scaling_round(scaling))
+        rounds.append(scaling_round(scaling, reverse=bool(k % 2)))
         r = rounds[-1]
         print(
             f"  round {k + 1}/{ROUNDS}: serial {r['serial_s']:.2f} s, pool {r['pool_s']:.2f} s, bare {r['bare_s']:.2f} s "
@@ -166,6 +235,7 @@ def main() -> None:
             "point_slowdown_median": median("point_slowdown"),
             "target_speedup": TARGET_SPEEDUP,
             "meets_target": speedup >= TARGET_SPEEDUP,
+            "interference": probe,
             "note": "speedup = serial / pool; ceiling = serial / two bare forked processes running the same points; "
             "efficiency = bare / pool; point_slowdown = mean point time in the bare processes / serially",
         },

@@ -552,6 +552,8 @@ def _message(err: dict[str, Any], model: type[BaseModel]) -> tuple[str, str]:
             return (f"{path}.{head}" if path else head), tail
         return path, text
     msg = err["msg"]
+    if got is None and "input" in err:  # an explicit null (YAML ~ or an empty value), as for numbers
+        return path, f"{msg[0].lower()}{msg[1:]} (got None)"
     return path, f"{msg[0].lower()}{msg[1:]} (got {_short(got)})" if got is not None else msg
 
 
@@ -581,6 +583,24 @@ def cross_checks(data: dict[str, Any]) -> list[tuple[str, str]]:
     return problems
 
 
+_SHOULD_BE = re.compile(r"input should be (?P<want>.+) \(got (?P<got>.*)\)")
+
+
+def _merge_union_branches(problems: list[tuple[str, str]]) -> list[tuple[str, str]]:
+    """One line for a value that fits no branch of a union (e.g. 'urdf' | 'none' | a list): pydantic
+    reports each branch at the same path; "input should be A (got x)" + "... B (got x)" -> "A, or B"."""
+    out: list[tuple[str, str]] = []
+    for path, msg in problems:
+        m = _SHOULD_BE.fullmatch(msg)
+        if out and m and out[-1][0] == path:
+            prev = _SHOULD_BE.fullmatch(out[-1][1])
+            if prev and prev["got"] == m["got"]:
+                out[-1] = (path, f"input should be {prev['want']}, or {m['want']} (got {m['got']})")
+                continue
+        out.append((path, msg))
+    return out
+
+
 def parse(data: Any) -> Spec:
     """Validate a plain dict as a Spec; raise SpecError with every problem, one per field path."""
     if not isinstance(data, dict):
@@ -589,7 +609,7 @@ def parse(data: Any) -> Spec:
     try:
         spec = Spec.model_validate(data)
     except ValidationError as exc:
-        problems += [_message(e, Spec) for e in exc.errors(include_url=False)]
+        problems += _merge_union_branches([_message(e, Spec) for e in exc.errors(include_url=False)])
         spec = None
     if spec is not None:
         problems += relations(spec)
@@ -616,26 +636,53 @@ def resolve_velocity_limit(velocity_limit: Any, robot: Any) -> tuple[Any, str | 
 
 
 def _speed_needed(spec: Spec, q_bar: Any, v_max: Any) -> list[tuple[str, str]]:
-    """A stop-to-stop move whose mean joint speed exceeds the limit makes (3) infeasible: say which."""
-    windows = sorted(zip(spec.task.waypoints, q_bar, strict=True), key=lambda wq: wq[0].t[0])
-    pairs = list(zip(windows, windows[1:], strict=False))
-    if spec.task.periodic and len(windows) > 1:
-        pairs.append((windows[-1], windows[0]))
+    """Stop-to-stop moves the velocity limits (3) make impossible: say which.
+
+    The waypoints are in time order, the first window starts at 0 and the last ends at T, so the
+    moves are between consecutive windows. The optimiser bounds the Bernstein points of qd on every
+    interval (hermite_traj.velocity_constraint_matrix); from rest to rest over a gap of m intervals of
+    dt = T / N_t a joint can then move at most v_max (gap - 2 dt / 3): dt v_max on each interior
+    interval and 2/3 of it on the first and the last, whose end slope is zero (tight: a trajectory at
+    the bound on every control point reaches it). A larger move has no feasible trajectory.
+    """
+    dt = spec.task.period / spec.codesign.time_intervals
+    windows = list(zip(spec.task.waypoints, q_bar, strict=True))
     problems = []
-    for (wa, qa), (wb, qb) in pairs:
-        gap = (wb.t[0] - wa.t[1]) % spec.task.period
+    for (wa, qa), (wb, qb) in zip(windows, windows[1:], strict=False):
+        gap = wb.t[0] - wa.t[1]
+        if gap <= 0:  # adjacent windows: any move is a jump, reported by the trajectory's own checks
+            continue
+        reach = gap - 2.0 * dt / 3.0
         for i in range(len(qa)):
             move = abs(float(qb[i] - qa[i]))
-            need = move / gap if gap > 0 else (math.inf if move > 1e-12 else 0.0)
+            need = move / reach
             if need > v_max[i] * (1 + 1e-9):
                 problems.append(
                     (
                         "codesign.velocity_limit",
-                        f"joint {i + 1} must move {move:.4g} rad from {wa.name} to {wb.name} in {gap:.4g} s, "
-                        f"{need:.4g} rad/s on average, above its limit {v_max[i]:.4g} rad/s",
+                        f"joint {i + 1} must move {move:.4g} rad from {wa.name} to {wb.name} in {gap:.4g} s, which needs at least "
+                        f"{need:.4g} rad/s at N_t = {spec.codesign.time_intervals} (move / (gap - 2 dt/3)); its limit is {v_max[i]:.4g} rad/s",
                     )
                 )
     return problems
+
+
+def _periodic_ends(spec: Spec, q_bar: Any) -> list[tuple[str, str]]:
+    """Periodicity (2) ties t = 0 to t = T, where the first and the last windows hold: same angles needed."""
+    if not spec.task.periodic or len(q_bar) < 2:
+        return []
+    first, last = spec.task.waypoints[0], spec.task.waypoints[-1]
+    bad = [i for i in range(len(q_bar[0])) if abs(float(q_bar[0][i] - q_bar[-1][i])) > 1e-9]
+    if not bad:
+        return []
+    i = bad[0]
+    return [
+        (
+            "task.waypoints",
+            f"periodic: {first.name} (at t = 0) and {last.name} (at t = T) must give the same joint angles, joint {i + 1} has "
+            f"{float(q_bar[0][i]):.4g} and {float(q_bar[-1][i]):.4g} rad; repeat the first position last, or set periodic: false",
+        )
+    ]
 
 
 def _robot_checks(spec: Spec) -> list[tuple[str, str]]:
@@ -665,7 +712,9 @@ def _robot_checks(spec: Spec) -> list[tuple[str, str]]:
     v_max, problem = resolve_velocity_limit(cd.velocity_limit, robot)
     if problem:
         problems.append(("codesign.velocity_limit", problem))
-    elif v_max is not None and not problems:
+    if not problems:
+        problems += _periodic_ends(spec, q_bar)
+    if v_max is not None and not problems:
         problems += _speed_needed(spec, q_bar, v_max)
     return problems
 

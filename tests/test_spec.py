@@ -460,6 +460,7 @@ def _arm_spec_data() -> dict:
 
 def test_urdf_without_a_usable_velocity_limit_is_a_spec_error_naming_the_field():
     data = _arm_spec_data()
+    data["codesign"]["velocity_limit"] = "urdf"  # the default; the small spec sets its own limits
     assert 'velocity="10"' in data["robot"]["urdf_xml"]
     data["robot"]["urdf_xml"] = data["robot"]["urdf_xml"].replace('velocity="10"', 'velocity="0"')
     with pytest.raises(SpecError) as err:
@@ -471,3 +472,16 @@ def test_urdf_without_a_usable_velocity_limit_is_a_spec_error_naming_the_field()
     assert spec_mod.parse(data).codesign.velocity_limit == "none"
     data["codesign"]["velocity_limit"] = [2.0, 2.0, 2.0]
     assert spec_mod.parse(data).codesign.velocity_limit == [2.0, 2.0, 2.0]
+
+
+def test_velocity_check_accepts_a_non_periodic_task_and_reports_periodic_ends_under_task():
+    data = _arm_spec_data()
+    data["task"]["periodic"] = False
+    assert spec_mod.parse(data).task.periodic is False  # no wrap-around move is checked
+    data = _arm_spec_data()
+    data["task"]["waypoints"][-1]["position"] = [0.3, 0.1, 0.3]
+    with pytest.raises(SpecError) as err:
+        spec_mod.parse(data)
+    assert [p for p, _ in err.value.problems] == ["task.waypoints"]
+    data["task"]["periodic"] = False  # the same ends are fine for a motion that need not repeat
+    spec_mod.parse(data)

@@ -105,8 +105,9 @@ STAGES: list[Stage] = [
         section="codesign",
         reads=("robot", "task", "codesign"),
         needs=(),
-        tables=("trajectory", "springs", "nodes", "table2", "lambda_sweep", "waypoints", "path", "reproduction"),
-        code=("pnsa_cli.springs", "pnsa_cli.robot", "pnsa_cli.trajectory"),
+        tables=("trajectory", "springs", "nodes", "table2", "lambda_sweep", "waypoints", "path", "limits", "reproduction"),
+        # spec.py: resolve_velocity_limit turns codesign.velocity_limit into the bounds the stage uses
+        code=("pnsa_cli.springs", "pnsa_cli.robot", "pnsa_cli.trajectory", "pnsa_cli.spec"),
         key_metrics=("cost_nonlinear_optimal", "saving_nonlinear_optimal"),
     ),
     Stage(

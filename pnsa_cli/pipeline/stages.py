@@ -825,7 +825,7 @@ def codesign(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutpu
     from pnsa_cli.trajectory.paper_example import TABLE2
 
     paper = TABLE2 if cd.compare_with_table2 else None  # only the paper's own task has Table 2 to compare with
-    tables = _codesign_tables(comp, robot, sweep, constrained, co, windows, task, paper)
+    tables = _codesign_tables(comp, robot, sweep, constrained, co, windows, task, paper, cd.velocity_limit)
     metrics = _codesign_metrics(comp, robot, windows, task, constrained, co)
     rows = [
         PaperValue(
@@ -870,15 +870,19 @@ def _spring_range(cd, robot) -> tuple[np.ndarray, np.ndarray]:
     return pairs[:, 0], pairs[:, 1]
 
 
-def _peak_speeds(comp, robot) -> dict[tuple[str, str], np.ndarray]:
-    """(trajectory, design) -> (n,) exact peak |qd_i| [rad/s] of that row's trajectory."""
+def _peak_speeds_of(X, comp, robot) -> np.ndarray:
+    """(n,) exact peak |qd_i| [rad/s] of trajectory X on the comparison's grid."""
     from pnsa_cli.trajectory.hermite_traj import peak_speed, time_grid
 
-    grid = time_grid(comp.T, comp.n_t, comp.n_gauss)
-    return {(r.trajectory, r.design): peak_speed(r.X, robot.n, grid) for r in comp.results}
+    return peak_speed(X, robot.n, time_grid(comp.T, comp.n_t, comp.n_gauss))
 
 
-def _codesign_tables(comp, robot, sweep, constrained, co, windows, task, paper) -> dict[str, Table]:
+def _peak_speeds(comp, robot) -> dict[tuple[str, str], np.ndarray]:
+    """(trajectory, design) -> (n,) exact peak |qd_i| [rad/s] of that row's trajectory."""
+    return {(r.trajectory, r.design): _peak_speeds_of(r.X, comp, robot) for r in comp.results}
+
+
+def _codesign_tables(comp, robot, sweep, constrained, co, windows, task, paper, velocity_source) -> dict[str, Table]:
     traj, springs, nodes, table2 = [], [], [], []
     peaks = _peak_speeds(comp, robot)
     for r in comp.results:
@@ -901,8 +905,6 @@ def _codesign_tables(comp, robot, sweep, constrained, co, windows, task, paper) 
                     "paper_mean_abs_u": np.nan if paper is None else paper[(r.trajectory, r.design)][i],
                     "has_paper_value": paper is not None,
                     "peak_speed": float(peaks[(r.trajectory, r.design)][i]),
-                    "speed_limit": np.inf if comp.v_max is None else float(comp.v_max[i]),
-                    "speed_limited": comp.v_max is not None,
                 }
             )
         X = np.asarray(r.X, float).reshape(robot.n, -1)
@@ -989,10 +991,8 @@ def _codesign_tables(comp, robot, sweep, constrained, co, windows, task, paper) 
                 "paper_mean_abs_u": "Nm",
                 "has_paper_value": "bool",
                 "peak_speed": "rad/s",
-                "speed_limit": "rad/s",
-                "speed_limited": "bool",
             },
-            "Table 2: mean |u_i| per design, beside the paper's; peak joint speed and its bound (3) (inf when speed_limited is false)",
+            "Table 2: mean |u_i| per design, beside the paper's, and the exact peak joint speed (limits.parquet has its bound)",
         ),
         "lambda_sweep": Table(
             lam,
@@ -1056,6 +1056,22 @@ def _codesign_tables(comp, robot, sweep, constrained, co, windows, task, paper) 
         [{"name": w.name, "t1": w.t[0], "t2": w.t[1], "x": w.position[0], "y": w.position[1], "z": w.position[2]} for w in task.waypoints]
     )
     tables["waypoints"] = Table(waypoints, {"name": "", "t1": "s", "t2": "s", "x": "m", "y": "m", "z": "m"}, "Table 1: stop windows")
+    source = "none" if comp.v_max is None else ("urdf" if velocity_source == "urdf" else "spec")
+    tables["limits"] = Table(
+        pd.DataFrame(
+            {
+                "joint": np.arange(1, robot.n + 1),
+                "name": list(robot.joint_names),
+                "q_min": comp.q_min,
+                "q_max": comp.q_max,
+                "v_max": np.full(robot.n, np.inf) if comp.v_max is None else comp.v_max,
+                "v_max_source": source,
+            }
+        ),
+        {"joint": "1", "name": "", "q_min": "rad", "q_max": "rad", "v_max": "rad/s", "v_max_source": "urdf|spec|none"},
+        "Bounds (3) of the optimised trajectories: joint range (= spring range) and speed; v_max is inf, not NaN, "
+        "for every row of source none (no speed bound)",
+    )
     paths = []
     for r in comp.results:
         xyz = robot.forward_kinematics(r.q)
@@ -1141,6 +1157,12 @@ def _codesign_metrics(comp, robot, windows, task, constrained, co) -> list[Metri
             Metric("objective_constrained_cooptimised", c.C, "N^2 m^2 s", "C of (60) with the curvature penalty: what the SQP lowered")
         )
         metrics.append(Metric("converged_constrained_cooptimised", float(opt.converged), "bool", "SQP reported success"))
+        peak = _peak_speeds_of(opt.X, comp, robot)
+        metrics.append(Metric("peak_speed_constrained_cooptimised", float(np.max(peak)), "rad/s", "largest |qd_i(t)| of that trajectory"))
+        if comp.v_max is not None:
+            metrics.append(
+                Metric("speed_limit_use_constrained_cooptimised", float(np.max(peak / comp.v_max)), "1", "max_i peak |qd_i| / its limit (3)")
+            )
         metrics.append(Metric("active_stiffness_constraints_cooptimised", float(np.sum(c.active)), "1", "active bounds after co-optimising"))
         metrics.append(
             Metric(

@@ -27,7 +27,8 @@ from pnsa_cli.trajectory.hermite_traj import Parameterization, range_constraint_
 class OptimizationResult:
     """X : optimal node vector (35); result : CostResult at X; converged : SLSQP reported success;
     message : SLSQP's message; n_iter, n_fev, n_jev : iterations and cost/gradient evaluations;
-    history : (n_iter,) C after each iteration [N² m² s]; C_start : C at the start point."""
+    history : (n_iter,) C after each iteration [N² m² s]; C_start : C at the start point;
+    violation : largest violation of the inequalities (3) at X [rad or rad/s] (0 when feasible)."""
 
     X: np.ndarray
     result: CostResult
@@ -38,6 +39,7 @@ class OptimizationResult:
     n_jev: int
     history: np.ndarray
     C_start: float
+    violation: float = 0.0
 
 
 def _box(L: np.ndarray, par: Parameterization, lo: np.ndarray, hi: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray]:
@@ -150,12 +152,13 @@ def optimize_trajectory(
         n_jev=int(getattr(res, "njev", 0) or 0),
         history=np.array(history),
         C_start=float(C_start),
+        violation=viol,
     )
 
 
 @dataclass(frozen=True)
 class MultiStartResult:
-    """best : the lowest-cost OptimizationResult; start_names : label of each start;
+    """best : the lowest-cost OptimizationResult that keeps the bounds (3); start_names : label of each start;
     final_costs : (n_starts,) C at each start's optimum; spread : max - min of final_costs [N² m² s]."""
 
     best: OptimizationResult
@@ -218,7 +221,9 @@ def multistart(
             labels.append(f"optimum of {other}")
             tick()
         fc = np.array([r.result.C for r in runs])
-        k = int(np.argmin(fc))
+        # the cheapest run that keeps the bounds (3); if none does (an iteration cap), the least violating
+        feasible = np.array([r.violation <= 1e-8 for r in runs])
+        k = int(np.argmin(np.where(feasible, fc, np.inf))) if feasible.any() else int(np.argmin([r.violation for r in runs]))
         out[nm] = MultiStartResult(
             best=runs[k], start_names=tuple(labels), final_costs=fc, spread=float(fc.max() - fc.min()), runs=tuple(runs)
         )

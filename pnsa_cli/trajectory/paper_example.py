@@ -156,32 +156,3 @@ def fit_schmit_arm(
 def schmit_robot(params: ArmParameters | None = None) -> Robot:
     """Robot model of the paper example (fitted masses unless ``params`` is given)."""
     return Robot.from_urdf_string(schmit_arm_urdf(params if params is not None else fit_schmit_arm().params))
-
-
-def paper_design_comparison(
-    n_t: int | None = None,
-    n_spring: int | None = None,
-    lam_nonlinear: float | None = None,
-    maxiter: int | None = None,
-    progress=None,
-):
-    """Table 2 for the paper example: fitted arm, Table 1 windows, spring ranges = URDF joint limits.
-
-    Defaults come from pnsa_cli.tolerances (N_t, N, λ, SQP cap).  Returns designs.DesignComparison.
-    """
-    from pnsa_cli.tolerances import TRAJ_DEFAULT_NT, TRAJ_DEFAULT_SPRING_N, TRAJ_LAMBDA_NONLINEAR, TRAJ_SQP_MAXITER
-    from pnsa_cli.trajectory.designs import compare_designs
-
-    robot = schmit_robot()
-    return compare_designs(
-        robot,
-        table1_windows(robot),
-        TABLE1_T,
-        robot.q_lower,
-        robot.q_upper,
-        n_t=TRAJ_DEFAULT_NT if n_t is None else n_t,
-        n_spring=TRAJ_DEFAULT_SPRING_N if n_spring is None else n_spring,
-        lam_nonlinear=TRAJ_LAMBDA_NONLINEAR if lam_nonlinear is None else lam_nonlinear,
-        maxiter=TRAJ_SQP_MAXITER if maxiter is None else maxiter,
-        progress=progress,
-    )

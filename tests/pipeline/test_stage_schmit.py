@@ -78,7 +78,8 @@ def test_codesign_tables_have_the_documented_columns_and_units(run):
         "springs": {"design": None, "trajectory": None, "joint": None, "q": "rad", "w": "Nm", "stiffness": "Nm/rad"},
         "nodes": {"design": None, "trajectory": None, "vector": None, "value": None},
         "table2": {"design": None, "trajectory": None, "joint": None, "mean_abs_u": "Nm", "paper_mean_abs_u": "Nm",
-                   "peak_speed": "rad/s", "speed_limit": "rad/s"},
+                   "peak_speed": "rad/s"},
+        "limits": {"joint": None, "q_min": "rad", "q_max": "rad", "v_max": "rad/s", "v_max_source": None},
     }
     for name, cols in documented.items():
         t = store.read_table(run.dir / "codesign" / f"{name}.parquet")
@@ -123,8 +124,13 @@ def test_mean_abs_u_is_the_time_average_of_the_trajectory_torque(run):
         assert mean == pytest.approx(t2.mean_abs_u[(d, tr, j)], rel=5e-3, abs=1e-4), (d, tr, j)
 
 
-def test_peak_speed_bounds_the_stored_trajectory_and_respects_the_urdf_velocity_limit(run):
-    # (3): the spec keeps codesign.velocity_limit at its default, the URDF's <limit velocity="10">
+def test_velocity_limits_bind_on_every_optimised_trajectory(run):
+    # (3): the small spec limits the yaw to 3 rad/s, below the free optima's 4.1 (linear) and 4.0
+    # (nonlinear) rad/s, so a limit dropped anywhere on the way (compare_designs, multistart, the Fig. 7
+    # co-optimisation) shows as a peak above 3
+    limits = run.table("codesign", "limits").set_index("joint")
+    assert list(limits.v_max) == [3.0, 10.0, 10.0] and set(limits.v_max_source) == {"spec"}
+    assert list(limits.name) == list(JOINTS)
     traj = run.table("codesign", "trajectory")
     t2 = run.table("codesign", "table2").set_index(["design", "trajectory", "joint"])
     for (d, tr, j), g in traj.groupby(["design", "trajectory", "joint"]):
@@ -132,13 +138,14 @@ def test_peak_speed_bounds_the_stored_trajectory_and_respects_the_urdf_velocity_
         peak = float(t2.peak_speed[(d, tr, j)])
         assert sampled <= peak * (1 + 1e-9) + 1e-12, (d, tr, j)  # the exact peak is never below a sample
         assert peak == pytest.approx(sampled, rel=0.02, abs=1e-6), (d, tr, j)  # and the reporting grid finds it
-        assert t2.speed_limit[(d, tr, j)] == 10.0
         if tr == "optimal":
-            assert peak <= 10.0 * (1 + 1e-7)
+            assert peak <= limits.v_max[j] * (1 + 1e-7), (d, j)
     m = run.metrics("codesign")
-    for d in DESIGNS:
-        assert 0 < m[f"speed_limit_use_{d}"] <= 1 + 1e-7
-        assert m[f"peak_speed_{d}"] == pytest.approx(10.0 * m[f"speed_limit_use_{d}"], rel=1e-12)
+    for d in ("linear", "nonlinear"):  # their free optima are faster than 3 rad/s: the bound is active
+        assert m[f"speed_limit_use_{d}"] == pytest.approx(1.0, abs=0.02)
+    assert m["speed_limit_use_constrained_cooptimised"] <= 1 + 1e-7
+    # the initial trajectory is the task's, not optimised: its yaw peak is whatever the task makes it
+    assert t2.peak_speed[("none", "initial", 1)] == pytest.approx(1.688, rel=1e-3)
 
 
 def test_cost_ordering_nonlinear_linear_none_and_optimal_not_worse_than_initial(run):
@@ -206,14 +213,12 @@ def test_stiffness_constraint_active_and_satisfied_at_every_point(run, kind):
 
 def test_cooptimised_constrained_design_is_reported(run):
     m = run.metrics("codesign")
-    assert m["converged_constrained_cooptimised"] in (0.0, 1.0)  # the small spec caps the SQP at 40 iterations
-    assert m["cost_constrained_fixed"] > 0 and m["cost_constrained_cooptimised"] > 0
-    # the SQP starts on the fixed trajectory and lowers C (60), penalty included
+    # the SQP starts on the fixed trajectory (the unconstrained optimum) and lowers C (60), penalty included
     assert m["objective_constrained_cooptimised"] <= m["objective_constrained_fixed"] * (1 + 1e-12)
-    # the bounds cost effort on the fixed trajectory: never below the unconstrained spring there
-    assert m["cost_constrained_fixed"] >= m["cost_nonlinear_optimal"] * (1 - 1e-9)
+    # four stiffness bounds at stops move the design little (paper spec: C (11) +1 %), so its mean |u|
+    # stays within 10 % of the unconstrained optimum's; the initial trajectory's differ by 20-70 %
     for i in (1, 2, 3):
-        assert m[f"mean_abs_u{i}_constrained_cooptimised"] > 0
+        assert m[f"mean_abs_u{i}_constrained_cooptimised"] == pytest.approx(m[f"mean_abs_u{i}_nonlinear_optimal"], rel=0.1)
 
 
 def test_codesign_figures_and_reproduction_rows(run):

@@ -37,7 +37,6 @@ VALIDITY_FLAGS = (
     "equilibrium_found",
     "rel_diff_defined",
     "has_paper_value",
-    "speed_limited",
 )
 
 

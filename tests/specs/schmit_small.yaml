@@ -26,6 +26,7 @@ codesign:
   spring_intervals: 6
   lambda_nonlinear: 0.2
   spring_range: joint_limits
+  velocity_limit: [3.0, 10.0, 10.0]   # rad/s: binds the yaw of the optimised trajectories (free peaks 4.1 / 4.0 rad/s)
   max_iterations: 40
   lambda_sweep: [0.02, 0.2, 20.0]
   sweep_joint: 1

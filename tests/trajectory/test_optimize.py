@@ -44,7 +44,10 @@ def test_velocity_limit_binds_and_costs_effort(setup, opt_none):
     peak = peak_speed(lim.X, 3, g)
     assert peak[0] <= v_max[0] * (1 + 1e-7)
     assert peak[0] == pytest.approx(v_max[0], rel=0.05)  # the bound is active: the optimum presses on it
-    assert lim.result.C >= free.result.C * (1 - 1e-9)  # a tighter feasible set cannot lower the optimum
+    # both runs start from X0; the limited optimum is feasible for the free problem, so a lower cost here
+    # would mean the free run stopped at a worse local optimum (not seen; SLSQP converges for both)
+    assert free.converged
+    assert lim.result.C >= free.result.C * (1 - 1e-9)
     A, b = velocity_constraints(par, v_max)
     assert np.min(A @ par.z_of(lim.X) + b) > -1e-8
     # no bound on joints 2 and 3: rows only for joint 1
@@ -92,6 +95,7 @@ def test_multistart_keeps_the_best_and_reports_spread(setup):
     costs = {d: TrajectoryCost(robot, g, spring_options(d, *rng, 4, 0.2)) for d in ("none", "linear")}
     ms = multistart(costs, par, X0, {d: rng for d in costs}, maxiter=15)
     for _d, m in ms.items():
+        assert all(r.violation <= 1e-8 for r in m.runs)  # every start kept the ranges: then the best is the cheapest
         assert m.best.result.C == pytest.approx(m.final_costs.min())
         assert m.spread == pytest.approx(m.final_costs.max() - m.final_costs.min())
         assert m.start_names[0] == "initial" and len(m.final_costs) == 2
@@ -191,3 +195,25 @@ def test_cooptimising_the_trajectory_with_the_fig7_bounds_lowers_the_constrained
     # the report-grid figures of the constrained design are filled in
     assert after.mean_abs_u.shape == (3,) and np.all(after.mean_abs_u > 0)
     assert after.C11 > 0
+
+
+def test_rest_to_rest_reach_under_a_velocity_bound_is_v_times_gap_minus_two_thirds_dt(setup):
+    # the validation's feasibility rule (spec._speed_needed) against an LP on the very constraint rows
+    # the optimiser gets: p3 -> p4 moves joint 1 by |dq| in 4 s, N_t = 20 (dt = 1 s)
+    from scipy.optimize import linprog
+
+    from pnsa_cli.trajectory.optimize import trajectory_constraints
+
+    robot, W, g, par, X0 = setup
+    move = abs(W[3].q_bar[0] - W[2].q_bar[0])
+    gap = W[3].t1 - W[2].t2
+    threshold = move / (gap - 2.0 * g.dt / 3.0)
+    assert threshold > move / gap  # stricter than the mean speed
+
+    def feasible(v1: float) -> bool:
+        A, b = trajectory_constraints(par, robot.q_lower, robot.q_upper, np.array([v1, np.inf, np.inf]))
+        res = linprog(np.zeros(A.shape[1]), A_ub=-A, b_ub=b, bounds=(None, None), method="highs")
+        return res.status == 0
+
+    assert feasible(threshold * (1 + 1e-6))
+    assert not feasible(threshold * (1 - 1e-6))
