@@ -98,6 +98,9 @@ def bare(prepared, out: Path) -> tuple[float, list[float]]:
     try:  # a worker that dies never answers: wait for a generous multiple of a point's time, not forever
         seconds = [x for _ in procs for x in results.get(timeout=BARE_TIMEOUT_S)]
     except queue.Empty:
+        for proc in procs:
+            proc.terminate()
+            proc.join()
         raise RuntimeError("a bare benchmark process died without a result") from None
     for proc in procs:
         proc.join()

@@ -260,10 +260,11 @@ class Dynamics(Section):
     samples: int = count("Output samples per simulated time series", 801, ge=11, le=100_001)
     stop_restitution: float = quantity(
         "1",
-        "Restitution of the knee's stop at q = 0 (used when mechanism.unilateral): rebound speed / impact speed, 0 = plastic",
+        "Restitution of the knee's stop at q = 0 (used when mechanism.unilateral): rebound speed / impact speed, 0 = plastic; "
+        "at most 0.9, beyond which a bounce sequence takes thousands of impacts to settle",
         0.0,
         ge=0,
-        lt=1,
+        le=0.9,
     )
     step: Step = Field(default_factory=Step, description="Step responses (9), (14)")
     sea_grid: SeaGrid = Field(default_factory=SeaGrid, description="SEA stability comparison grid")
@@ -650,7 +651,7 @@ def _speed_needed(spec: Spec, q_bar: Any, v_max: Any) -> list[tuple[str, str]]:
     problems = []
     for (wa, qa), (wb, qb) in zip(windows, windows[1:], strict=False):
         gap = wb.t[0] - wa.t[1]
-        if gap <= 0:  # adjacent windows: any move is a jump, reported by the trajectory's own checks
+        if gap <= 0:  # adjacent windows: _adjacent_windows reports any jump
             continue
         reach = gap - 2.0 * dt / 3.0
         for i in range(len(qa)):
@@ -667,12 +668,30 @@ def _speed_needed(spec: Spec, q_bar: Any, v_max: Any) -> list[tuple[str, str]]:
     return problems
 
 
+def _adjacent_windows(spec: Spec, q_bar: Any) -> list[tuple[str, str]]:
+    """A window that starts when the previous one ends shares its node: both must hold the same angles."""
+    problems = []
+    wps = spec.task.waypoints
+    for k in range(1, len(wps)):
+        if wps[k].t[0] - wps[k - 1].t[1] <= 0:
+            bad = [i for i in range(len(q_bar[k])) if abs(float(q_bar[k][i] - q_bar[k - 1][i])) > 1e-12]  # as parameterize
+            if bad:
+                problems.append(
+                    (
+                        f"task.waypoints.{k}.t",
+                        f"{wps[k].name} starts when {wps[k - 1].name} ends (t = {wps[k].t[0]:g} s) but needs other joint angles "
+                        f"(joint {bad[0] + 1}): the arm cannot jump; leave time between the windows",
+                    )
+                )
+    return problems
+
+
 def _periodic_ends(spec: Spec, q_bar: Any) -> list[tuple[str, str]]:
     """Periodicity (2) ties t = 0 to t = T, where the first and the last windows hold: same angles needed."""
     if not spec.task.periodic or len(q_bar) < 2:
         return []
     first, last = spec.task.waypoints[0], spec.task.waypoints[-1]
-    bad = [i for i in range(len(q_bar[0])) if abs(float(q_bar[0][i] - q_bar[-1][i])) > 1e-9]
+    bad = [i for i in range(len(q_bar[0])) if abs(float(q_bar[0][i] - q_bar[-1][i])) > 1e-12]  # as parameterize
     if not bad:
         return []
     i = bad[0]
@@ -713,7 +732,7 @@ def _robot_checks(spec: Spec) -> list[tuple[str, str]]:
     if problem:
         problems.append(("codesign.velocity_limit", problem))
     if not problems:
-        problems += _periodic_ends(spec, q_bar)
+        problems += _adjacent_windows(spec, q_bar) + _periodic_ends(spec, q_bar)
     if v_max is not None and not problems:
         problems += _speed_needed(spec, q_bar, v_max)
     return problems

@@ -150,8 +150,9 @@ DYN_SWING_LEAVE_ANGLE = 0.05
 DYN_STOP_REST_SPEED = 1e-6
 # A flight that starts on the stop at rest (a release, a touch with the net moment pulling away) has
 # lifted off once q > q_stop + this [rad]; until then only q < q_stop - this counts as an impact, so
-# the first rounding error below q_stop is not a new impact at the same instant.
-DYN_STOP_CONTACT_SLOP = 1e-12
+# the integrator's error below q_stop is not a new impact. 100 x DYN_IVP_ATOL: events are only
+# checked at step ends, and a PNSA with no load moment at q = 0 hovers there (f_a(0, q_m) = 0).
+DYN_STOP_CONTACT_SLOP = 1e-8
 DYN_STOP_MAX_IMPACTS = 1000
 DYN_STOP_REST_MAX_STEP_FRACTION = 1.0 / 200.0
 

@@ -290,14 +290,19 @@ def _simulate(
             span = np.concatenate(([t0], t_eval[(t_eval > t0) & (t_eval < c)], [c]))
             where = f"the {task} task (t in [{t0:.3g}, {c:.3g}] s)"
             if resting and net_at_stop(t0) > 0.0:
-                resting = False  # the slider moved while no sample fell in between: leave at once
+                resting, lifting = False, True  # the slider moved while no sample fell in between: leave at once
             if resting:
                 sol = integrate(
-                    lambda t, x: np.zeros(2), x, span, where, events=[net_at_stop], method=method,
+                    lambda t, x: np.zeros(2), x, span, where, events=[exit_event, net_at_stop], method=method,
                     max_step=(c - a) * tol.DYN_STOP_REST_MAX_STEP_FRACTION,
                 )  # fmt: skip
                 if sol.t_events[0].size:
-                    tr = float(sol.t_events[0][0])
+                    raise NumericsError(
+                        f"the slider left the torque map's grid (q_m in {tmap.q_m_range}) at t = {float(sol.t_events[0][0]):.4g} s "
+                        f"while the knee rested on its stop in the {task} task"
+                    )
+                if sol.t_events[1].size:
+                    tr = float(sol.t_events[1][0])
                     keep(np.append(sol.t[sol.t < tr], tr), np.tile([[q_s], [0.0]], (1, int(np.sum(sol.t < tr)) + 1)), True)
                     resting, lifting, t0 = False, True, tr
                     continue
@@ -320,9 +325,13 @@ def _simulate(
                 v_minus = float(sol.y_events[1 + n_extra][0][1])
                 before = sol.t < te
                 keep(np.append(sol.t[before], te), np.column_stack([sol.y[:, before], [q_s, v_minus]]), False)
-                impacts += 1
+                if v_minus < -tol.DYN_STOP_REST_SPEED:  # slower arrivals are touches, not impacts
+                    impacts += 1
                 if impacts > tol.DYN_STOP_MAX_IMPACTS:
-                    raise NumericsError(f"the knee chatters on its stop (more than {tol.DYN_STOP_MAX_IMPACTS} impacts) in {where}")
+                    raise NumericsError(
+                        f"the knee chatters on its stop (more than {tol.DYN_STOP_MAX_IMPACTS} impacts) in {where}; "
+                        "lower dynamics.stop_restitution"
+                    )
                 v_plus = -stop.restitution * v_minus
                 if v_plus < tol.DYN_STOP_REST_SPEED:
                     resting = net_at_stop(te) <= 0.0
@@ -383,6 +392,8 @@ def _initial_posture(tmap: TorqueMap, load: Callable, q_m0: float, q_near: float
         q0, found = stable_equilibrium(net, q_lo, q_near, q_near)
     else:
         q0, found = stable_equilibrium(net, q_lo, q_hi, q_near)
+    if not found and stop is not None and push < 0.0 and float(net(np.array([stop.q_stop]))[0]) <= 0.0:
+        return stop.q_stop  # pushed down all the way to a stop below q_near
     if not found:
         raise NumericsError(
             f"no stable static posture of the {task} load at the initial slider position q_m = {q_m0:.3g} "

@@ -159,7 +159,8 @@ def optimize_trajectory(
 @dataclass(frozen=True)
 class MultiStartResult:
     """best : the lowest-cost OptimizationResult that keeps the bounds (3); start_names : label of each start;
-    final_costs : (n_starts,) C at each start's optimum; spread : max - min of final_costs [N² m² s]."""
+    final_costs : (n_starts,) C at each start's optimum; spread : max - min of the final costs of the runs that keep
+    the bounds (of all, if none does) [N² m² s]."""
 
     best: OptimizationResult
     start_names: tuple[str, ...]
@@ -224,7 +225,8 @@ def multistart(
         # the cheapest run that keeps the bounds (3); if none does (an iteration cap), the least violating
         feasible = np.array([r.violation <= 1e-8 for r in runs])
         k = int(np.argmin(np.where(feasible, fc, np.inf))) if feasible.any() else int(np.argmin([r.violation for r in runs]))
+        kept = fc[feasible] if feasible.any() else fc
         out[nm] = MultiStartResult(
-            best=runs[k], start_names=tuple(labels), final_costs=fc, spread=float(fc.max() - fc.min()), runs=tuple(runs)
+            best=runs[k], start_names=tuple(labels), final_costs=fc, spread=float(kept.max() - kept.min()), runs=tuple(runs)
         )
     return out

@@ -213,3 +213,43 @@ def test_restitution_outside_zero_one_is_rejected():
 
     with pytest.raises(ValueError, match="restitution"):
         JointStop(0.0, 1.0)
+
+
+def test_plastic_impact_with_the_net_moment_pulling_away_leaves_the_stop_at_once(linear_map):
+    from pnsa_cli.dynamics.knee import JointStop
+
+    # centre 0.5 -> +0.1 in 1 ms: the knee swings down about c = 0.1 (amplitude ~0.4) and hits q = 0 while
+    # the spring pulls it back up (net moment K c > 0 at the stop). A plastic impact leaves it at rest at
+    # q = 0 with the net moment away from the stop: it must fly again, an oscillation about c of
+    # amplitude c, touching q = 0 at zero speed (touches, not impacts) and rising to 2c
+    params = _linear_task((1.0, 0.6), (0.1, 0.8), (1e-3,))
+    held = simulate_stance(linear_map, params, n=801, stop=JointStop(0.0, 0.0))
+    assert held.impacts == 1
+    assert not held.at_stop.any()
+    hit = np.flatnonzero((held.q == 0.0) & (held.q_dot < -1.0))[0]
+    after = held.t > held.t[hit]
+    # the samples miss the crest by at most half a sample interval: c (w dt/2)^2 / 2 below it
+    dt = params.profile.duration / 800
+    assert 2 * 0.1 - 0.1 * (OMEGA * dt / 2) ** 2 / 2 - 1e-9 <= held.q[after].max() <= 2 * 0.1 + 1e-7
+    assert held.q[after].min() >= -1e-8
+
+
+def test_a_pnsa_hovering_at_the_stop_registers_no_phantom_impacts(minimal_map):
+    from pnsa_cli.dynamics.knee import JointStop
+
+    # f_a(0, q_m) = 0 for a PNSA and no load moment at q = 0: the knee sits at the stop's edge while the
+    # slider moves through the bifurcation and back (a review found solver noise counted as impacts here)
+    params = StanceParams(m=0.3, l=0.1, M_ext=0.0, b=0.5, profile=SliderProfile((0.3, 0.9, 0.3), (0.5, 0.5, 1.0), (0.5, 0.5)))
+    held = simulate_stance(minimal_map, params, n=301, stop=JointStop())
+    assert held.q.min() >= -tol.DYN_STOP_CONTACT_SLOP
+    flight_zero = (held.q == 0.0) & ~held.at_stop
+    assert np.all(held.q_dot[flight_zero] <= 1e-9)  # no "impact" while moving away from the stop
+    assert held.impacts == 0
+
+
+def test_slider_leaving_the_map_while_resting_on_the_stop_is_an_error(linear_map):
+    from pnsa_cli.dynamics.knee import JointStop
+
+    params = _linear_task((0.2, -0.1), (0.2, 0.2), (0.2,))  # centre below 0: rests; then q_m < 0 is off the map
+    with pytest.raises(NumericsError, match="left the torque map's grid .* rested on its stop"):
+        simulate_stance(linear_map, params, n=101, stop=JointStop(0.0, 0.0))
