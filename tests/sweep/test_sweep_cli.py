@@ -122,7 +122,7 @@ def test_example_sweep_files_are_valid(sweep_cli):
         res = sweep_cli("sweep", arm if extra else pnsa, "--sweep-file", f, *extra, "--dry-run")
         assert res.code == 0, (f, res.stderr)
         counts[f.name] = int(res.out_lines[-1].split()[0])
-    assert counts == {"arm-lambda.yml": 5, "pnsa-cam-arm.yml": 21, "pnsa-leaf-preload.yml": 16}
+    assert counts == {"arm-lambda.yml": 5, "arm-yaw-speed.yml": 5, "pnsa-cam-arm.yml": 21, "pnsa-leaf-preload.yml": 16}
 
 
 # ----------------------------------------------------------------------------------------------
