@@ -651,7 +651,7 @@ def _speed_needed(spec: Spec, q_bar: Any, v_max: Any) -> list[tuple[str, str]]:
     problems = []
     for (wa, qa), (wb, qb) in zip(windows, windows[1:], strict=False):
         gap = wb.t[0] - wa.t[1]
-        if gap <= 0:  # adjacent windows: _adjacent_windows reports any jump
+        if gap <= 0:  # adjacent windows share a node: parameterize reports any jump
             continue
         reach = gap - 2.0 * dt / 3.0
         for i in range(len(qa)):
@@ -668,46 +668,12 @@ def _speed_needed(spec: Spec, q_bar: Any, v_max: Any) -> list[tuple[str, str]]:
     return problems
 
 
-def _adjacent_windows(spec: Spec, q_bar: Any) -> list[tuple[str, str]]:
-    """A window that starts when the previous one ends shares its node: both must hold the same angles."""
-    problems = []
-    wps = spec.task.waypoints
-    for k in range(1, len(wps)):
-        if wps[k].t[0] - wps[k - 1].t[1] <= 0:
-            bad = [i for i in range(len(q_bar[k])) if abs(float(q_bar[k][i] - q_bar[k - 1][i])) > 1e-12]  # as parameterize
-            if bad:
-                problems.append(
-                    (
-                        f"task.waypoints.{k}.t",
-                        f"{wps[k].name} starts when {wps[k - 1].name} ends (t = {wps[k].t[0]:g} s) but needs other joint angles "
-                        f"(joint {bad[0] + 1}): the arm cannot jump; leave time between the windows",
-                    )
-                )
-    return problems
-
-
-def _periodic_ends(spec: Spec, q_bar: Any) -> list[tuple[str, str]]:
-    """Periodicity (2) ties t = 0 to t = T, where the first and the last windows hold: same angles needed."""
-    if not spec.task.periodic or len(q_bar) < 2:
-        return []
-    first, last = spec.task.waypoints[0], spec.task.waypoints[-1]
-    bad = [i for i in range(len(q_bar[0])) if abs(float(q_bar[0][i] - q_bar[-1][i])) > 1e-12]  # as parameterize
-    if not bad:
-        return []
-    i = bad[0]
-    return [
-        (
-            "task.waypoints",
-            f"periodic: {first.name} (at t = 0) and {last.name} (at t = T) must give the same joint angles, joint {i + 1} has "
-            f"{float(q_bar[0][i]):.4g} and {float(q_bar[-1][i]):.4g} rad; repeat the first position last, or set periodic: false",
-        )
-    ]
-
-
-def _robot_checks(spec: Spec) -> list[tuple[str, str]]:
+def _robot_checks(spec: Spec, edges_on_nodes: bool) -> list[tuple[str, str]]:
     """Load the robot and solve the task's inverse kinematics now, so a bad URDF, an unreachable
-    waypoint, limits that do not fit the robot, or a task too fast for the velocity limits (3) are
-    spec errors (exit 2) before any run folder exists."""
+    waypoint, limits that do not fit the robot, stop windows the trajectory cannot hold (a jump between
+    adjacent windows, periodic ends that differ: the stage's own `parameterize` says so), or a task too
+    fast for the velocity limits (3) are spec errors (exit 2) before any run folder exists.
+    edges_on_nodes: every window edge is a node time (otherwise that is reported already)."""
     if spec.robot is None or spec.robot.urdf_xml is None:
         return []
     from pnsa_cli.errors import NumericsError
@@ -731,8 +697,14 @@ def _robot_checks(spec: Spec) -> list[tuple[str, str]]:
     v_max, problem = resolve_velocity_limit(cd.velocity_limit, robot)
     if problem:
         problems.append(("codesign.velocity_limit", problem))
-    if not problems:
-        problems += _adjacent_windows(spec, q_bar) + _periodic_ends(spec, q_bar)
+    if not problems and edges_on_nodes:
+        from pnsa_cli.trajectory.hermite_traj import StopWindow, parameterize, time_grid
+
+        windows = [StopWindow(w.t[0], w.t[1], q, w.name) for w, q in zip(spec.task.waypoints, q_bar, strict=True)]
+        try:
+            parameterize(robot.n, time_grid(spec.task.period, cd.time_intervals, cd.gauss_points), windows, spec.task.periodic)
+        except ValueError as exc:
+            problems.append(("task.waypoints", str(exc)))
     if v_max is not None and not problems:
         problems += _speed_needed(spec, q_bar, v_max)
     return problems
@@ -763,6 +735,7 @@ def relations(spec: Spec) -> list[tuple[str, str]]:
         problems.append(("mechanism.datasheet_settings", f"must stay <= mechanism.q_m_max = {spec.mechanism.q_m_max:g}"))
     if spec.codesign is not None and spec.task is not None:
         dt = spec.task.period / spec.codesign.time_intervals
+        n_before = len(problems)
         for i, w in enumerate(spec.task.waypoints):
             for edge in w.t:
                 if abs(edge / dt - round(edge / dt)) > 1e-9 * max(1.0, edge / dt):
@@ -773,7 +746,7 @@ def relations(spec: Spec) -> list[tuple[str, str]]:
                         )
                     )
                     break
-        problems += _robot_checks(spec)
+        problems += _robot_checks(spec, edges_on_nodes=len(problems) == n_before)
         sc = spec.codesign.stiffness_constraint
         names = [w.name for w in spec.task.waypoints]
         if sc is not None:

@@ -189,8 +189,8 @@ def parameterize(n_joints: int, grid: TimeGrid, windows: list[StopWindow], perio
                     s = slot(i, k, d)
                     if not np.isnan(fixed[s]) and abs(fixed[s] - val) > 1e-12:
                         raise ValueError(
-                            f"{w.name}: node t = {grid.t_nodes[k]} s is already fixed to another value "
-                            "by a second window"
+                            f"{w.name}: node t = {grid.t_nodes[k]:g} s is already fixed to another value "
+                            f"(joint {i + 1}) by a second window: the arm cannot jump; leave time between the windows"
                         )
                     fixed[s] = val
     if periodic:
@@ -201,7 +201,7 @@ def parameterize(n_joints: int, grid: TimeGrid, windows: list[StopWindow], perio
                 if not np.isnan(fa) and not np.isnan(fz) and abs(fa - fz) > 1e-12:
                     raise ValueError(
                         f"periodicity (2) conflicts with the windows: joint {i + 1} is fixed to {fa:.6g} at t = 0 "
-                        f"and {fz:.6g} at t = T"
+                        f"and {fz:.6g} at t = T; repeat the first position last, or set periodic: false"
                     )
                 v = fa if not np.isnan(fa) else fz
                 fixed[a] = fixed[z] = v  # may stay NaN (both free, tied below)
