@@ -184,7 +184,7 @@ class TaskResult:
     large enough; actuator_stiffness: k_a(q, q_m) of the map [Nm/rad]; motor_force F_m [N];
     power_mechanical = F_m L0 dq_m/dt [W]; power_electrical through the drive efficiency [W];
     at_stop: resting on the joint stop (bool); stop_torque: moment the stop carries [Nm] (>= 0, zero in
-    flight); impacts: number of impacts on the stop (all zero/False without a stop).
+    flight); impacts: number of impacts on the stop (all False / zero without a stop).
     """
 
     task: str
@@ -201,9 +201,9 @@ class TaskResult:
     motor_force: np.ndarray
     power_mechanical: np.ndarray
     power_electrical: np.ndarray
-    at_stop: np.ndarray | None = None
-    stop_torque: np.ndarray | None = None
-    impacts: int = 0
+    at_stop: np.ndarray
+    stop_torque: np.ndarray
+    impacts: int
 
 
 @dataclass(frozen=True)

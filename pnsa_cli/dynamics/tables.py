@@ -53,6 +53,6 @@ def task_columns(r: TaskResult) -> dict[str, np.ndarray]:
         "power": r.power_electrical,
         "torque": r.torque,
         "power_mechanical": r.power_mechanical,
-        "at_stop": np.zeros(r.t.size, bool) if r.at_stop is None else r.at_stop,
-        "stop_torque": np.zeros(r.t.size) if r.stop_torque is None else r.stop_torque,
+        "at_stop": r.at_stop,
+        "stop_torque": r.stop_torque,
     }

@@ -870,21 +870,8 @@ def _spring_range(cd, robot) -> tuple[np.ndarray, np.ndarray]:
     return pairs[:, 0], pairs[:, 1]
 
 
-def _peak_speeds_of(X, comp, robot) -> np.ndarray:
-    """(n,) exact peak |qd_i| [rad/s] of trajectory X on the comparison's grid."""
-    from pnsa_cli.trajectory.hermite_traj import peak_speed, time_grid
-
-    return peak_speed(X, robot.n, time_grid(comp.T, comp.n_t, comp.n_gauss))
-
-
-def _peak_speeds(comp, robot) -> dict[tuple[str, str], np.ndarray]:
-    """(trajectory, design) -> (n,) exact peak |qd_i| [rad/s] of that row's trajectory."""
-    return {(r.trajectory, r.design): _peak_speeds_of(r.X, comp, robot) for r in comp.results}
-
-
 def _codesign_tables(comp, robot, sweep, constrained, co, windows, task, paper, velocity_source) -> dict[str, Table]:
     traj, springs, nodes, table2 = [], [], [], []
-    peaks = _peak_speeds(comp, robot)
     for r in comp.results:
         n_s = r.t.size
         for i in range(robot.n):
@@ -904,7 +891,7 @@ def _codesign_tables(comp, robot, sweep, constrained, co, windows, task, paper, 
                     "mean_abs_u": float(r.mean_abs_u[i]),
                     "paper_mean_abs_u": np.nan if paper is None else paper[(r.trajectory, r.design)][i],
                     "has_paper_value": paper is not None,
-                    "peak_speed": float(peaks[(r.trajectory, r.design)][i]),
+                    "peak_speed": float(r.peak_speed[i]),
                 }
             )
         X = np.asarray(r.X, float).reshape(robot.n, -1)
@@ -1100,7 +1087,6 @@ def _stop_violation(r, robot, windows) -> float:
 
 def _codesign_metrics(comp, robot, windows, task, constrained, co) -> list[Metric]:
     metrics = []
-    peaks = _peak_speeds(comp, robot)
     for r in comp.results:
         metrics.append(Metric(f"cost_{r.design}_{r.trajectory}", r.C11, "N^2 m^2 s", "C of (11), without the penalty"))
         for i in range(robot.n):
@@ -1108,11 +1094,9 @@ def _codesign_metrics(comp, robot, windows, task, constrained, co) -> list[Metri
         if r.trajectory == "optimal":
             metrics.append(Metric(f"multistart_spread_{r.design}", r.spread, "N^2 m^2 s", "max - min final cost over the starts"))
             metrics.append(Metric(f"converged_{r.design}", float(r.converged), "bool", "SQP reported success"))
-            metrics.append(
-                Metric(f"peak_speed_{r.design}", float(np.max(peaks[(r.trajectory, r.design)])), "rad/s", "largest |qd_i(t)| of the optimum")
-            )
+            metrics.append(Metric(f"peak_speed_{r.design}", float(np.max(r.peak_speed)), "rad/s", "largest |qd_i(t)| of the optimum"))
             if comp.v_max is not None:
-                use = float(np.max(peaks[(r.trajectory, r.design)] / comp.v_max))
+                use = float(np.max(r.peak_speed / comp.v_max))
                 metrics.append(Metric(f"speed_limit_use_{r.design}", use, "1", "max_i peak |qd_i| / its velocity limit (3); 1 = at the limit"))
     metrics.append(
         Metric(
@@ -1157,7 +1141,7 @@ def _codesign_metrics(comp, robot, windows, task, constrained, co) -> list[Metri
             Metric("objective_constrained_cooptimised", c.C, "N^2 m^2 s", "C of (60) with the curvature penalty: what the SQP lowered")
         )
         metrics.append(Metric("converged_constrained_cooptimised", float(opt.converged), "bool", "SQP reported success"))
-        peak = _peak_speeds_of(opt.X, comp, robot)
+        peak = opt.peak_speed
         metrics.append(Metric("peak_speed_constrained_cooptimised", float(np.max(peak)), "rad/s", "largest |qd_i(t)| of that trajectory"))
         if comp.v_max is not None:
             metrics.append(

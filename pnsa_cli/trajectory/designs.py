@@ -34,7 +34,7 @@ from pnsa_cli.tolerances import (
     TRAJ_SQP_MAXITER,
 )
 from pnsa_cli.trajectory.cost import SpringOptions, TrajectoryCost
-from pnsa_cli.trajectory.hermite_traj import StopWindow, parameterize, time_grid
+from pnsa_cli.trajectory.hermite_traj import StopWindow, parameterize, peak_speed, time_grid
 from pnsa_cli.trajectory.initial import initial_trajectory
 from pnsa_cli.trajectory.optimize import OptimizationResult, multistart, optimize_trajectory
 
@@ -53,7 +53,8 @@ class DesignResult:
     q_profile, w_profile, stiffness_profile : (n, P) spring angle grid [rad], torque w_i [N m] and
     stiffness -dw_i/dq_i [N m/rad] (zeros for no spring);
     converged : SLSQP success (True for the initial trajectory); message : solver message;
-    start_names, final_costs, spread : multi-start labels, final C of each start [N² m² s], max - min.
+    start_names, final_costs, spread : multi-start labels, final C of each start [N² m² s], max - min;
+    peak_speed : (n,) exact max_t |qd_i(t)| [rad/s] (hermite_traj.peak_speed), bounded by (3) on optimal rows.
     """
 
     design: str
@@ -78,6 +79,7 @@ class DesignResult:
     start_names: tuple[str, ...]
     final_costs: np.ndarray
     spread: float
+    peak_speed: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -175,6 +177,7 @@ def _result(
         start_names=tuple(start_names),
         final_costs=np.asarray(final_costs, float),
         spread=float(spread),
+        peak_speed=peak_speed(X, cost.n, cost.grid),
     )
 
 

@@ -20,7 +20,7 @@ from scipy.optimize import minimize
 from pnsa_cli.errors import NumericsError
 from pnsa_cli.tolerances import TRAJ_SQP_FTOL, TRAJ_SQP_MAXITER
 from pnsa_cli.trajectory.cost import CostResult, TrajectoryCost
-from pnsa_cli.trajectory.hermite_traj import Parameterization, range_constraint_matrix, velocity_constraint_matrix
+from pnsa_cli.trajectory.hermite_traj import Parameterization, peak_speed, range_constraint_matrix, velocity_constraint_matrix
 
 
 @dataclass(frozen=True)
@@ -28,7 +28,8 @@ class OptimizationResult:
     """X : optimal node vector (35); result : CostResult at X; converged : SLSQP reported success;
     message : SLSQP's message; n_iter, n_fev, n_jev : iterations and cost/gradient evaluations;
     history : (n_iter,) C after each iteration [N² m² s]; C_start : C at the start point;
-    violation : largest violation of the inequalities (3) at X [rad or rad/s] (0 when feasible)."""
+    violation : largest violation of the inequalities (3) at X [rad or rad/s] (0 when feasible);
+    peak_speed : (n,) exact max_t |qd_i(t)| at X [rad/s]."""
 
     X: np.ndarray
     result: CostResult
@@ -39,7 +40,8 @@ class OptimizationResult:
     n_jev: int
     history: np.ndarray
     C_start: float
-    violation: float = 0.0
+    violation: float
+    peak_speed: np.ndarray
 
 
 def _box(L: np.ndarray, par: Parameterization, lo: np.ndarray, hi: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray]:
@@ -153,6 +155,7 @@ def optimize_trajectory(
         history=np.array(history),
         C_start=float(C_start),
         violation=viol,
+        peak_speed=peak_speed(X, par.n_joints, par.grid),
     )
 
 

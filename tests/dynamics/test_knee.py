@@ -186,7 +186,10 @@ def test_impact_time_speed_and_rebound_match_the_harmonic_solution(linear_map, e
         s2 = 2.0 * np.arctan2(v_plus / OMEGA, -c) / OMEGA
         assert held.t[hits[1]] - held.t[hits[0]] == pytest.approx(s2, abs=1e-7)
         assert held.q_dot[hits[1]] == pytest.approx(-v_plus, rel=1e-6)
-        assert held.impacts > 10  # a geometric series of bounces, cut at DYN_STOP_REST_SPEED
+        # flights are conservative (b = 0), so every impact comes at e times the previous rebound's speed:
+        # |v_k| = e^(k-1) |v_hit|, and the series stops at the first rebound e |v_k| < DYN_STOP_REST_SPEED
+        n_expected = int(np.ceil(np.log(tol.DYN_STOP_REST_SPEED / abs(v_hit)) / np.log(e)))
+        assert abs(held.impacts - n_expected) <= 1  # +-1: the integrator's speed error at the cut
         assert held.at_stop[-1] and held.stop_torque[-1] == pytest.approx(K_LIN * 0.3, rel=1e-9)
 
 

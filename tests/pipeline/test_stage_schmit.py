@@ -144,8 +144,19 @@ def test_velocity_limits_bind_on_every_optimised_trajectory(run):
     for d in ("linear", "nonlinear"):  # their free optima are faster than 3 rad/s: the bound is active
         assert m[f"speed_limit_use_{d}"] == pytest.approx(1.0, abs=0.02)
     assert m["speed_limit_use_constrained_cooptimised"] <= 1 + 1e-7
-    # the initial trajectory is the task's, not optimised: its yaw peak is whatever the task makes it
-    assert t2.peak_speed[("none", "initial", 1)] == pytest.approx(1.688, rel=1e-3)
+    # the initial trajectory is the task's, not optimised: between stops each joint follows
+    # q_a + (q_b - q_a)(3 s^2 - 2 s^3), whose peak speed is 1.5 |q_b - q_a| / gap at mid-gap (a node);
+    # the stop angles come from the IK of the waypoints table, not from the stage's trajectory
+    from pnsa_cli.robot.ik import inverse_kinematics
+    from pnsa_cli.robot.model import Robot
+
+    robot = Robot.from_urdf_string((TESTS.parent / "specs" / "robots" / "schmit2012-arm.urdf").read_text())
+    wp = run.table("codesign", "waypoints")
+    q_bar = inverse_kinematics(robot, wp[["x", "y", "z"]].to_numpy(), elbow="up")
+    gaps = wp.t1.to_numpy()[1:] - wp.t2.to_numpy()[:-1]
+    expected = 1.5 * np.max(np.abs(np.diff(q_bar, axis=0)) / gaps[:, None], axis=0)
+    for j in (1, 2, 3):
+        assert t2.peak_speed[("none", "initial", j)] == pytest.approx(expected[j - 1], rel=1e-9)
 
 
 def test_cost_ordering_nonlinear_linear_none_and_optimal_not_worse_than_initial(run):
