@@ -1115,48 +1115,39 @@ def _codesign_metrics(comp, robot, windows, task, constrained, co) -> list[Metri
         )
     )
     if constrained is not None:
-        metrics.append(Metric("active_stiffness_constraints", float(np.sum(constrained.active)), "1", "Fig. 7: active bounds"))
-        metrics.append(
-            Metric(
-                "constrained_min_stiffness_margin",
-                float(np.min(constrained.stiffness_at_points - constrained.k_min)),
-                "Nm/rad",
-                "smallest stiffness minus bound at the points (>= 0)",
-            )
-        )
-        metrics.append(
-            Metric("cost_constrained_fixed", constrained.C11, "N^2 m^2 s", "C of (11) with the Fig. 7 spring on the fixed trajectory")
-        )
-        metrics.append(
-            Metric("objective_constrained_fixed", constrained.C, "N^2 m^2 s", "C of (60) with the curvature penalty, fixed trajectory")
-        )
+        metrics += _constrained_metrics(constrained, "fixed", "on the fixed trajectory")
     if co is not None:
         c, opt = co
-        metrics.append(
-            Metric("cost_constrained_cooptimised", c.C11, "N^2 m^2 s", "C of (11) with the Fig. 7 spring, trajectory co-optimised")
-        )
+        metrics += _constrained_metrics(c, "cooptimised", "trajectory co-optimised")
         for i in range(robot.n):
             metrics.append(Metric(f"mean_abs_u{i + 1}_constrained_cooptimised", float(c.mean_abs_u[i]), "Nm", "(1/T) int |u_i| dt"))
-        metrics.append(
-            Metric("objective_constrained_cooptimised", c.C, "N^2 m^2 s", "C of (60) with the curvature penalty: what the SQP lowered")
-        )
         metrics.append(Metric("converged_constrained_cooptimised", float(opt.converged), "bool", "SQP reported success"))
-        peak = opt.peak_speed
-        metrics.append(Metric("peak_speed_constrained_cooptimised", float(np.max(peak)), "rad/s", "largest |qd_i(t)| of that trajectory"))
+        metrics.append(
+            Metric("peak_speed_constrained_cooptimised", float(np.max(opt.peak_speed)), "rad/s", "largest |qd_i(t)| of that trajectory")
+        )
         if comp.v_max is not None:
             metrics.append(
-                Metric("speed_limit_use_constrained_cooptimised", float(np.max(peak / comp.v_max)), "1", "max_i peak |qd_i| / its limit (3)")
+                Metric(
+                    "speed_limit_use_constrained_cooptimised", float(np.max(opt.peak_speed / comp.v_max)), "1", "max_i peak |qd_i| / its limit (3)"
+                )
             )
-        metrics.append(Metric("active_stiffness_constraints_cooptimised", float(np.sum(c.active)), "1", "active bounds after co-optimising"))
-        metrics.append(
-            Metric(
-                "constrained_min_stiffness_margin_cooptimised",
-                float(np.min(c.stiffness_at_points - c.k_min)),
-                "Nm/rad",
-                "smallest stiffness minus bound at the points, co-optimised (>= 0)",
-            )
-        )
     return metrics
+
+
+def _constrained_metrics(c, kind: str, where: str) -> list[Metric]:
+    """Metrics of one Fig. 7 spring (kind: fixed | cooptimised); the fixed one keeps the paper's names."""
+    tail = "" if kind == "fixed" else "_cooptimised"
+    return [
+        Metric(f"active_stiffness_constraints{tail}", float(np.sum(c.active)), "1", f"Fig. 7: active bounds, {where}"),
+        Metric(
+            f"constrained_min_stiffness_margin{tail}",
+            float(np.min(c.stiffness_at_points - c.k_min)),
+            "Nm/rad",
+            f"smallest stiffness minus bound at the points (>= 0), {where}",
+        ),
+        Metric(f"cost_constrained_{kind}", c.C11, "N^2 m^2 s", f"C of (11) with the Fig. 7 spring, {where}"),
+        Metric(f"objective_constrained_{kind}", c.C, "N^2 m^2 s", f"C of (60) with the curvature penalty, {where}"),
+    ]
 
 
 def _codesign_notes(comp, robot, cd, q_min, q_max) -> list[str]:
