@@ -1,5 +1,12 @@
 """Shared fixtures for the foundation tests (spec, pipeline, tracking, report, CLI).
 
+`paper_small`: the two paper specs at reduced resolution (tests/specs/braun_small.yaml and schmit_small.yaml,
+every stage, with figures; about a minute together, most of it figures), each run twice (the second all cache
+hits), made once for the whole session: pytest-xdist runs session fixtures once per worker, so the runs go
+into one folder under the session's shared temporary root, guarded by a file lock; the first worker to ask
+computes them, the others wait and read the result. The stage tests (tests/pipeline/test_stage_*.py) and the
+report tests read them.
+
 Every run goes into a tmp folder (never the repo's runs/). The expensive thing is a cache miss of
 the analytic stage (figure rendering, ~1-4 s on a loaded machine), so the runs most tests look at are
 made once per session by `paper_runs` and shared; tests that need their own runs folder reuse its
@@ -9,7 +16,9 @@ cache (``--cache``/``cache_dir``) so they are cache hits.
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import io
+import json
 import os
 import subprocess
 import sys
@@ -150,3 +159,74 @@ def paper_runs(tmp_path_factory) -> PaperRuns:
         kc_cli=kc,
         rerun_cli=rerun,
     )
+
+
+# ----------------------------------------------------------------------------------------------
+# The two paper specs at reduced resolution, made once per session for every worker
+
+
+@dataclass(frozen=True)
+class PaperSmall:
+    """Run folders in one runs folder (`out`, its cache in out/.cache): each spec's first run (all misses)
+    and its rerun (all hits)."""
+
+    out: Path
+    braun: Path
+    schmit: Path
+    braun_rerun: Path
+    schmit_rerun: Path
+
+    def stage(self, run: Path, name: str):
+        from pnsa_cli.tracking import store
+
+        output, _ = store.load_stage_folder(run / name)
+        return output
+
+
+@dataclass(frozen=True)
+class StoredRun:
+    """What the stage tests read of a finished run (as `run_spec`'s RunSummary has it), from its folder."""
+
+    run_dir: Path
+
+    @property
+    def manifest(self) -> dict:
+        return json.loads((self.run_dir / "manifest.json").read_text())
+
+    @property
+    def status(self) -> str:
+        return self.manifest["status"]
+
+    @property
+    def stages(self) -> list[dict]:
+        return [{"stage": name, **entry} for name, entry in self.manifest["stages"].items()]
+
+
+def shared_root(tmp_path_factory) -> Path:
+    """The session's temporary root that every xdist worker sees (each worker's own base is below it)."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
+def _run(spec: Path, out: Path) -> str:
+    r = run_main("run", spec, "--out", out, "-q")
+    assert r.code == 0, r.stderr
+    return r.out_lines[-1].rsplit(" -> ", 1)[1].strip()
+
+
+@pytest.fixture(scope="session")
+def paper_small(tmp_path_factory) -> PaperSmall:
+    root = shared_root(tmp_path_factory) / "paper-small"
+    root.mkdir(exist_ok=True)
+    done = root / "runs.json"
+    with open(root / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
+        if not done.is_file():
+            out = root / "runs"
+            made = {}
+            for name in ("braun", "schmit"):
+                made[name] = _run(SPECS / f"{name}_small.yaml", out)
+                made[f"{name}_rerun"] = _run(SPECS / f"{name}_small.yaml", out)
+            done.write_text(json.dumps(made))
+        made = json.loads(done.read_text())
+    return PaperSmall(root / "runs", **{k: Path(v) for k, v in made.items()})

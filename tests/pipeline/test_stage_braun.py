@@ -3,8 +3,9 @@
 Issues 3 (mechanism, calibration, datasheet) and 6 (dynamics) list the outputs these tests prove. The
 spec is tests/specs/braun_small.yaml: the paper spec (specs/paper/braun2018-pnsa.yaml) with the same
 actuator, calibration targets and bounds, loads and slider motions, on smaller grids (q: 61 points
-over [-1, 1] rad, h = 1/30 rad; 7 slider positions 0, 0.15, ..., 0.9). It runs ONCE per module through
-`run_spec` (~25 s on a loaded 2-core machine); a second run of the same spec checks the cache.
+over [-1, 1] rad, h = 1/30 rad; 7 slider positions 0, 0.15, ..., 0.9). It runs ONCE per session, shared
+with the report tests (tests/conftest.py `paper_small`, ~30 s on a loaded 2-core machine, most of it
+figures); its second run checks the cache.
 
 Expected numbers come from the paper (C.5: k_a(0, 0) = -1.9 Nm/rad; C.6: zero motor force at the
 origin; the printed SEA bounds (15), (16)) or from independent computations on the stored tables
@@ -22,8 +23,8 @@ import pyarrow.parquet as pq
 import pytest
 
 from pnsa_cli.pipeline.load import load_spec
-from pnsa_cli.pipeline.runner import run_spec
 from pnsa_cli.tracking import store
+from tests.conftest import StoredRun
 
 SPEC = Path(__file__).resolve().parents[1] / "specs" / "braun_small.yaml"
 H = 2.0 / 60.0  # deflection step of the mechanism grid in braun_small.yaml [rad]
@@ -46,13 +47,11 @@ class BraunRun:
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory) -> BraunRun:
-    out = tmp_path_factory.mktemp("braun") / "runs"
-    spec = load_spec(SPEC, None)
-    first = run_spec(spec, out)
-    second = run_spec(load_spec(SPEC, None), out)
+def run(paper_small) -> BraunRun:
+    """The session's run of braun_small.yaml and its rerun (tests/conftest.py `paper_small`)."""
+    first, second = StoredRun(paper_small.braun), StoredRun(paper_small.braun_rerun)
     assert first.status == second.status == "complete"
-    return BraunRun(out, first, second)
+    return BraunRun(paper_small.out, first, second)
 
 
 # ----------------------------------------------------------------------------------------------

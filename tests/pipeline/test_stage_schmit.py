@@ -4,7 +4,8 @@ Issues 4 (co-design, Table 2, Fig. 7) and 5 (spools: 1 % forward torque error, D
 these tests prove. The spec is tests/specs/schmit_small.yaml: the paper spec with the same robot, task
 (Table 1), spring resolution N = 6, lambda = 0.2 and the Fig. 7 stiffness bound, but N_t = 20 (every
 window edge still a node), a 40-iteration SQP cap, three lambdas and coarser spool outlines. It runs ONCE
-per module through `run_spec` (~35-45 s on a loaded 2-core machine), then once more for the cache.
+per session, shared with the report tests (tests/conftest.py `paper_small`, ~25 s on a loaded 2-core machine),
+then once more for the cache.
 
 Expected numbers: Table 2 of the paper (tests/reference/schmit2012_table2.csv) for the fitted
 initial/no-spring row; otherwise independent computations on the stored tables (the Table 1 positions
@@ -23,15 +24,13 @@ import ezdxf
 import numpy as np
 import pytest
 
-from pnsa_cli.pipeline.load import load_spec
-from pnsa_cli.pipeline.runner import run_spec
 from pnsa_cli.spool import cad
 from pnsa_cli.tracking import store
+from tests.conftest import StoredRun
 
 pytestmark = pytest.mark.slow  # ~40 s for the module on a loaded machine
 
 TESTS = Path(__file__).resolve().parents[1]
-SPEC = TESTS / "specs" / "schmit_small.yaml"
 TABLE2 = TESTS / "reference" / "schmit2012_table2.csv"
 DESIGNS = ("none", "linear", "nonlinear")
 TRAJECTORIES = ("initial", "optimal")
@@ -53,10 +52,9 @@ class SchmitRun:
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory) -> SchmitRun:
-    out = tmp_path_factory.mktemp("schmit") / "runs"
-    first = run_spec(load_spec(SPEC, None), out)
-    second = run_spec(load_spec(SPEC, None), out)
+def run(paper_small) -> SchmitRun:
+    """The session's run of schmit_small.yaml and its rerun (tests/conftest.py `paper_small`)."""
+    first, second = StoredRun(paper_small.schmit), StoredRun(paper_small.schmit_rerun)
     assert first.status == second.status == "complete"
     return SchmitRun(first, second)
 

@@ -1,62 +1,18 @@
-"""Runs of the two paper specs at reduced resolution, made once for all report tests (and all xdist workers).
-
-tests/specs/braun_small.yaml (calibration, analytic, mechanism, dynamics) and schmit_small.yaml
-(codesign, spool) take about a minute together. Every report test reads them, and pytest-xdist runs
-session fixtures once per worker, so the runs go into one folder under the session's shared temporary
-root, guarded by a file lock: the first worker computes them, the others wait and read the result.
-"""
+"""The report tests' fixtures on top of tests/conftest.py's `paper_small` (the two paper specs at reduced
+resolution, made once for every xdist worker): a perturbed copy of the Braun run, for overlays."""
 
 from __future__ import annotations
 
 import fcntl
-import json
 import os
 import shutil
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from pnsa_cli.tracking import store
-from tests.conftest import SPECS, run_main
-
-
-@dataclass(frozen=True)
-class PaperSmall:
-    out: Path
-    braun: Path
-    schmit: Path
-
-    def stage(self, run: Path, name: str):
-        output, _ = store.load_stage_folder(run / name)
-        return output
-
-
-def _shared_root(tmp_path_factory) -> Path:
-    base = tmp_path_factory.getbasetemp()
-    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
-
-
-def _run(spec: Path, out: Path) -> Path:
-    r = run_main("run", spec, "--out", out, "-q")
-    assert r.code == 0, r.stderr
-    return Path(r.out_lines[-1].rsplit(" -> ", 1)[1].strip())
-
-
-@pytest.fixture(scope="session")
-def paper_small(tmp_path_factory) -> PaperSmall:
-    root = _shared_root(tmp_path_factory) / "report-paper-small"
-    root.mkdir(exist_ok=True)
-    done = root / "runs.json"
-    with open(root / ".lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
-        if not done.is_file():
-            out = root / "runs"
-            runs = {"braun": str(_run(SPECS / "braun_small.yaml", out)), "schmit": str(_run(SPECS / "schmit_small.yaml", out))}
-            done.write_text(json.dumps(runs))
-        runs = json.loads(done.read_text())
-    return PaperSmall(root / "runs", Path(runs["braun"]), Path(runs["schmit"]))
+from tests.conftest import shared_root
 
 
 def perturbed_copy(run: Path, target: Path, scale: float = 1.15) -> Path:
@@ -93,7 +49,7 @@ def perturbed_copy(run: Path, target: Path, scale: float = 1.15) -> Path:
 @pytest.fixture(scope="session")
 def braun_pair(paper_small, tmp_path_factory) -> tuple[Path, Path]:
     """The Braun run and a perturbed copy of it (same design, every curve moved)."""
-    root = _shared_root(tmp_path_factory) / "report-paper-small"
+    root = shared_root(tmp_path_factory) / "paper-small"
     with open(root / ".lock-pair", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         b = perturbed_copy(paper_small.braun, paper_small.out / f"{paper_small.braun.name}-perturbed")

@@ -207,13 +207,14 @@ def unflagged_nonfinite(table: results.Table) -> dict[str, list[int]]:
 
 
 # ----------------------------------------------------------------------------------------------
-# Shared example run: every stage but the slow calibration fit, made once per session
+# Shared example run: every stage but the slow calibration fit, made once per session, without figures
 
 
 @pytest.fixture(scope="session")
 def example_run(tmp_path_factory) -> Path:
+    """ALL_SPEC's tables, uninterrupted (no figures: what the tests compare and scan are the tables)."""
     out = tmp_path_factory.mktemp("robust_example") / "runs"
-    return run_dir_of(run_main("run", ALL_SPEC, "--out", out, "-q"))
+    return run_dir_of(run_main("run", ALL_SPEC, "--out", out, "-q", "--no-figures"))
 
 
 @pytest.fixture(scope="session")

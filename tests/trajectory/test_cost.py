@@ -8,19 +8,15 @@ from pnsa_cli.springs import cost as sc
 from pnsa_cli.trajectory.cost import SpringOptions, TrajectoryCost
 from pnsa_cli.trajectory.hermite_traj import parameterize, time_grid
 from pnsa_cli.trajectory.initial import initial_trajectory
-from pnsa_cli.trajectory.paper_example import fit_schmit_arm, schmit_robot, table1_windows
+from pnsa_cli.trajectory.paper_example import table1_windows
+from tests.trajectory.conftest import arm_problem
 
 
 @pytest.fixture(scope="module")
 def setup():
-    robot = schmit_robot(fit_schmit_arm().params)
-    W = table1_windows(robot)
-    g = time_grid(20.0, 20, 4)
-    X0 = initial_trajectory(W, g)
-    par = parameterize(3, g, W)
     # a smooth admissible perturbation of the initial trajectory (keeps the windows and the ranges)
-    z = par.z_of(X0) + 0.05 * np.random.default_rng(7).standard_normal(par.n_free)
-    return robot, g, X0, par, par.X_of(z)
+    p = arm_problem(seed=7)
+    return p.robot, p.grid, p.X0, p.par, p.X
 
 
 def _options(robot, kind, lam=0.2):

@@ -15,22 +15,15 @@ import scipy.linalg
 from pnsa_cli.trajectory import blas
 from pnsa_cli.trajectory.cost import SpringOptions, TrajectoryCost
 from pnsa_cli.trajectory.designs import compare_designs, constrained_cost
-from pnsa_cli.trajectory.hermite_traj import parameterize, time_grid
-from pnsa_cli.trajectory.initial import initial_trajectory
 from pnsa_cli.trajectory.optimize import optimize_trajectory, trajectory_constraints
-from pnsa_cli.trajectory.paper_example import fit_schmit_arm, schmit_robot, table1_windows
 from pnsa_cli.trajectory.sqp import active_set_qp
+from tests.trajectory.conftest import arm_problem
 
 
 @pytest.fixture(scope="module")
 def setup():
-    robot = schmit_robot(fit_schmit_arm().params)
-    W = table1_windows(robot)
-    g = time_grid(20.0, 20, 4)
-    X0 = initial_trajectory(W, g)
-    par = parameterize(3, g, W)
-    z = par.z_of(X0) + 0.05 * np.random.default_rng(3).standard_normal(par.n_free)
-    return robot, W, g, X0, par, par.X_of(z)
+    p = arm_problem(seed=3)
+    return p.robot, p.windows, p.grid, p.X0, p.par, p.X
 
 
 def _cost(robot, g, W, kind):
