@@ -167,6 +167,19 @@ def dump_yaml(data: Any) -> str:
     return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
 
 
+def load_run_spec(text: str) -> Any:
+    """A run's spec.yaml, which pnsa wrote itself with dump_yaml from a spec it had already read through
+    parse_spec_text: libyaml's safe loader where it is built in (a tenth of the pure-Python loader's time,
+    which a sweep point's report pays), the guarded parse where it is not or the text does not load."""
+    loader = getattr(yaml, "CSafeLoader", None)
+    if loader is not None and "&" not in text:  # no anchors: nothing an alias could expand
+        try:
+            return yaml.load(text, Loader=loader)  # noqa: S506 - a safe loader
+        except yaml.YAMLError:
+            pass
+    return parse_spec_text(text, source="spec.yaml")
+
+
 # ----------------------------------------------------------------------------------------------
 # Atomic writes
 
@@ -324,6 +337,9 @@ def save_figure(figure: Any, directory: str | Path, name: str) -> list[str]:
         figure.savefig(buf, format=ext, **kwargs)
         write_bytes(directory / f"{name}.{ext}", buf.getvalue())
         names.append(f"{name}.{ext}")
+        # the layout is solved once, for the first format: it is in figure fractions and inches, the same at
+        # any dpi, and the layout engine otherwise solves it again on every save (a quarter of the time)
+        figure.set_layout_engine("none")
     return names
 
 
@@ -484,15 +500,22 @@ class Cache:
         return load_stage_folder(self.path(stage, key))
 
     def copy_into(self, stage: str, key: str, target: Path, run_id: str) -> None:
-        """Materialise a cache entry as a run's stage folder, stamping the run id into each table."""
+        """Materialise a cache entry as a run's stage folder, stamping the run id into each table.
+
+        The tables are rewritten at the Arrow level (the schema's metadata gains the run id; columns,
+        units and values are the entry's), never through pandas, and the other files are copied."""
         source = self.path(stage, key)
         try:
-            shutil.copytree(source, target, dirs_exist_ok=True, ignore=shutil.ignore_patterns("figures-*"))
-        except OSError as exc:
-            raise StoreError(f"cannot copy the cache entry into {target}: {exc.strerror or exc}") from None
-        for table_file in target.glob("*.parquet"):
-            table = read_table(table_file)
-            write_table(table_file, table, stage=stage, run_id=run_id)
+            shutil.copytree(source, target, dirs_exist_ok=True, ignore=shutil.ignore_patterns("figures-*", "*.parquet"))
+            for table_file in source.glob("*.parquet"):
+                arrow = pq.read_table(table_file)
+                meta = dict(arrow.schema.metadata or {})
+                meta[b"pnsa.stage"], meta[b"pnsa.run_id"] = stage.encode(), run_id.encode()
+                sink = io.BytesIO()
+                pq.write_table(arrow.replace_schema_metadata(meta), sink)
+                write_bytes(target / table_file.name, sink.getvalue())
+        except (OSError, pa.ArrowException) as exc:
+            raise StoreError(f"cannot copy the cache entry into {target}: {getattr(exc, 'strerror', None) or exc}") from None
 
     def copy_figures_into(self, stage: str, key: str, figure_key: str, target: Path) -> list[str]:
         """Copy an entry's figures into a run's stage folder (``figures/``); return their names."""
