@@ -17,11 +17,15 @@ $(STAMP): pyproject.toml constraints.txt
 	$(PY) -m pip install --quiet -c constraints.txt -e ".[test]"
 	@touch $(STAMP)
 
+# PYTHONDONTWRITEBYTECODE (set in some containers) also stops pytest caching its rewritten test modules and
+# every subprocess the tests start from reusing pnsa_cli's bytecode: the tests write both (gitignored).
 test: install
-	$(PY) -m pytest -n 2 -q
+	PYTHONDONTWRITEBYTECODE= $(PY) -m pytest -n 2 -q
 
+# The fast tier: numerics against their checks, spec, store, stages on tiny specs (tests/conftest.py says
+# what counts as slow); under 90 s on 2 cores. `make test` runs both tiers.
 test-fast: install
-	$(PY) -m pytest -n 2 -q -m "not slow"
+	PYTHONDONTWRITEBYTECODE= $(PY) -m pytest -n 2 -q -m "not slow"
 
 reproduce-paper: install
 	$(PNSA) reproduce specs/paper --out $(OUT)

@@ -34,6 +34,43 @@ SMALL_SPEC = SPECS / "small.yaml"  # the paper spec at reduced resolution
 PAPER_SPEC = REPO / "specs" / "paper" / "braun2018-pnsa.yaml"
 
 
+# ----------------------------------------------------------------------------------------------
+# The two tiers: `make test` runs everything; `make test-fast` (-m "not slow") leaves out what is slow
+# because of what it runs, not what it checks. A test is slow when it is marked so, when it needs one of
+# SLOW_FIXTURES (a whole pipeline with figures, a sweep, copies of the package in fresh interpreters), or
+# when it is in one of SLOW_MODULES (processes that are signalled or raced, a browser, every figure of the
+# paper runs, clusters). Everything else, the numerics against their independent checks at unit scale, the
+# spec and its errors, the store, the stages on tiny specs, is the fast tier (`make test-fast`, < 90 s).
+
+SLOW_FIXTURES = frozenset({
+    "paper_small",  # both small paper specs, every stage, with figures (~1 min)
+    "braun_pair",  # paper_small and a perturbed copy of its Braun run
+    "example_run",  # the robustness spec, every stage but calibration
+    "package_copies",  # four copies of pnsa_cli, each hashed in a fresh interpreter
+    "pnsa20", "judged", "small_sweep",  # sweeps of 20, 6 and 4 points
+    "arm",  # the small arm through codesign and spool
+    "paper_runs",  # tests/specs/small.yaml run four times through the CLI, three of them misses with figures
+})
+SLOW_MODULES = (
+    "tests/report/test_browser.py",
+    "tests/report/test_figures.py",
+    "tests/robustness/test_interrupt.py",
+    "tests/robustness/test_concurrency.py",
+    "tests/robustness/test_determinism.py",
+    "tests/sweep/test_sweep.py",
+    "tests/sweep/test_sweep_cli.py",
+    "tests/robustness/test_disk.py",
+    "tests/sweep/test_verdicts.py",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        where = Path(str(item.fspath)).resolve().relative_to(REPO).as_posix()
+        if where in SLOW_MODULES or SLOW_FIXTURES.intersection(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.slow)
+
+
 @dataclass
 class CliResult:
     code: int

@@ -136,6 +136,7 @@ def test_dynamics_leaving_the_range_is_a_design_outcome(paper_fit, short_leaf):
     assert check(short_leaf, "dynamics", "swing_returns").status == "warn"
 
 
+@pytest.mark.slow  # the small paper design run twice more through mechanism and dynamics
 def test_limits_drive_pass_and_fail(paper_fit):
     """The same design against a roomy and a tight set of limits (values around what it needs)."""
     data = _data("braun_small.yaml")

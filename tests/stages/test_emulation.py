@@ -166,6 +166,7 @@ def test_auto_offset_without_a_zero_names_the_field(urdf):
     assert "5 Nm" in err.value.problems[0][1]
 
 
+@pytest.mark.slow  # every figure drawn twice and checked pixel by pixel
 def test_the_emulation_figures_are_readable_alone_and_overlaid(urdf, pendulum):
     other = stage_outputs(copy.deepcopy(_data(urdf)), {"emulation.slider_energy_weight": 0.05})
     figs = emulation_figures.draw(pendulum["emulation"])
