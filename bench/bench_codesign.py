@@ -31,13 +31,18 @@ ROUNDS = 2
 REL = 1e-6
 
 STAGE = f"""
-import json, time
+import importlib, json, time
 from pathlib import Path
-from pnsa_cli.cli import load_spec
-from pnsa_cli.pipeline import stages
+try:  # this tree: one module per stage and the loader in pipeline/load.py (issue 12)
+    from pnsa_cli.pipeline.load import load_spec
+    codesign = importlib.import_module("pnsa_cli.stages.codesign").run
+except ImportError:  # the baseline (3004e53): pipeline/stages.py and cli.load_spec
+    from pnsa_cli.cli import load_spec
+    from pnsa_cli.pipeline import stages
+    codesign = stages.codesign
 spec = load_spec(Path({str(SPEC)!r}), None)
 t0 = time.perf_counter()
-out = stages.codesign(spec, {{}}, lambda name: None)
+out = codesign(spec, {{}}, lambda _label: (lambda done, total: None))
 dt = time.perf_counter() - t0
 m = {{x.name: x.value for x in out.metrics}}
 print(json.dumps({{"seconds": dt, "costs": {{k: v for k, v in m.items() if k.startswith(("cost_", "objective_"))}}}}))

@@ -1,28 +1,48 @@
-"""Benchmark: the same 8-point sweep with 1 and 2 workers, and the per-point overhead of Dask vs the pool.
+"""Benchmark: sweeps of the paper's PNSA (analytic): 1 vs 2 workers, this tree vs the baseline, and Dask vs the pool.
 
-1. Scaling (issue 8 target: >= 1.8x with 2 workers on 2 cores): the paper's PNSA (analytic) swept over 8
-   values of actuator.cam.k_c, every point a cache miss (a fresh runs folder each time), run in
+1. Scaling (issue 16, target 3: the 2-worker efficiency >= 0.9 of the bare two-process ceiling; issue 8's
+   1.8x speedup is retired, the ceiling being 1.5-1.7x on this VM): specs/sweeps/pnsa-analytic.yaml swept
+   over 8 values of actuator.cam.k_c, every point a cache miss (a fresh runs folder each time), run in
    ROUNDS interleaved rounds of three, so that the machine's drift (this is a shared VM whose speed
    moves by 20 % from minute to minute) falls on all three alike:
    - serial: the sweep in-process (1 worker);
    - pool:   the sweep on a 2-worker process pool (pool start-up included);
    - bare:   the machine's ceiling for this work: the same 8 points split between two plain forked
              processes that do nothing but call run_point (no pool, no sweep folder, no parent loop).
-   speedup = serial / pool, ceiling = serial / bare, executor efficiency = bare / pool; the medians
-   over the rounds are reported and the target is judged on the median speedup. The per-point
-   slowdown (mean point time in the bare processes / in the serial run) says how much slower one
-   point runs while the other vCPU runs one too; it, not the executor, is what separates the ceiling
-   from 2. An interference probe runs the 8 points in-process alone and beside a pure-Python counting
-   loop on the other vCPU, and times that loop on two processes: on a machine whose vCPUs are two
-   free cores the slowdown is ~1 and the loop scales ~2.
-   Sweep figures are off (they are drawn in the parent after the points, the same for both); stage
-   figures are on (part of each point).
-2. Executor overhead: the same 16 points as cache hits (the cheapest possible point, so the
+   speedup = serial / pool, ceiling = serial / bare, executor efficiency = bare / pool (= speedup /
+   ceiling); the medians over the rounds are reported and the target is judged on the median
+   efficiency. The per-point slowdown (mean point time in the bare processes / in the serial run) says
+   how much slower one point runs while the other vCPU runs one too; it, not the executor, is what
+   separates the ceiling from 2. An interference probe runs the 8 points in-process alone and beside a
+   pure-Python counting loop on the other vCPU, and times that loop on two processes: on a machine
+   whose vCPUs are two free cores the slowdown is ~1 and the loop scales ~2.
+   Sweep figures are off (they are drawn in the parent after the points, the same for all three);
+   points run with this tree's default, no per-point figures.
+2. Versus the baseline (issue 16, target 3: an 8-point sweep at one worker >= 3x faster than commit
+   3004e53): `pnsa sweep specs/sweeps/pnsa-analytic.yaml --grid <the 8 k_c values> --workers 1 --out
+   <fresh folder> --quiet`, each side's CLI in a fresh interpreter (bench/baseline.py: run_python for the
+   baseline worktree, run_current for this tree), baseline and this tree alternating, BASELINE_ROUNDS
+   rounds, the fastest of each side kept. Each side runs with its defaults: the baseline draws every
+   point's stage figures (it had no way not to), this tree does not (`pnsa sweep --figures` asks for
+   them); both draw the sweep's own figures and page. Timed: the command (after both sides have
+   imported the CLI and the sweep and runner modules, `start_s`), and the whole process from the outside.
+   The target is judged on the command; the process time (with interpreter and import start-up, what a
+   user waits for) is reported beside it.
+3. The per-point split (issue 16, target 3: per-point time >= 80 % numerics), from the same runs: of
+   each point's wall time (the sweep table's `seconds`, run_point in its worker), the stage functions'
+   time (every Stage.run wrapped in a timer by the snippet: the numerics alone) against the rest, and,
+   from the point's manifest.json, the stages' `numerics_seconds` (the stage function plus writing its
+   tables to the cache and copying them into the run folder) and the run's `seconds`. The median
+   fraction over the points of this tree's fastest round is judged (stage functions / point wall).
+4. Executor overhead: the same 16 points as cache hits (the cheapest possible point, so the
    executor's own cost shows), on the 2-worker process pool and on a 2-worker Dask LocalCluster
    (worker processes). Overhead per point = (Dask time - pool time) / 16; start-up of the pool and
    of the cluster are reported separately.
 
-Timed in this process; results go to bench/results/sweep.json.
+`--quick` (a check that the script works, not a measurement): 2 points instead of 8, 4 instead of 16, one
+round of each; the JSON then says "quick": true.
+
+Results go to bench/results/sweep.json.  Run: .venv/bin/python bench/bench_sweep.py [--quick]
 """
 
 from __future__ import annotations
@@ -39,6 +59,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import baseline  # noqa: E402  (bench/baseline.py, beside this file)
+
 from pnsa_cli.sweep.executors import (  # noqa: E402
     DaskExecutor,
     InProcessExecutor,
@@ -52,12 +74,21 @@ from pnsa_cli.sweep.sweep import SweepDefinition, prepare, run_sweep  # noqa: E4
 from pnsa_cli.tolerances import SWEEP_WORKER_BLAS_THREADS  # noqa: E402
 from pnsa_cli.tracking import store  # noqa: E402
 
+QUICK = "--quick" in sys.argv[1:]  # a check that the script runs: 2 points, one round
 SPEC = ROOT / "specs" / "sweeps" / "pnsa-analytic.yaml"  # the paper PNSA, analytic stage only
-SCALING_GRID = "actuator.cam.k_c=16000:30000:8"
-OVERHEAD_GRID = "actuator.cam.k_c=16000:31000:16"
-TARGET_SPEEDUP = 1.8
-ROUNDS = 3
+SPEC_REL = "specs/sweeps/pnsa-analytic.yaml"  # the same file in each tree (identical at 3004e53)
+POINTS = 2 if QUICK else 8
+SCALING_GRID = f"actuator.cam.k_c=16000:30000:{POINTS}"
+OVERHEAD_POINTS = 4 if QUICK else 16
+OVERHEAD_GRID = f"actuator.cam.k_c=16000:31000:{OVERHEAD_POINTS}"
+ROUNDS = 1 if QUICK else 3
+BASELINE_ROUNDS = 1 if QUICK else 2
+RETIRED_SPEEDUP = 1.8  # issue 8's target, retired by issue 16 (the bare ceiling is 1.5-1.7x here)
+TARGET_EFFICIENCY = 0.9  # issue 16: pool / bare two-process ceiling
+TARGET_RATIO = 3.0  # issue 16: baseline / this tree, 8-point sweep at one worker
+TARGET_NUMERICS = 0.8  # issue 16: median fraction of a point's wall time spent in the stage functions
 BARE_TIMEOUT_S = 600.0
+CLI_TIMEOUT_S = 1800.0
 
 
 def sweep(grid: str, name: str = "bench"):
@@ -124,8 +155,8 @@ def scaling_round(prepared, reverse: bool) -> dict[str, float]:
     pool_start, pool, r2 = got["pool"]
     bare_wall, bare_seconds = got["bare"]
     for r in (r1, r2):
-        if r.counts.done != 8 or r.counts.cached != 0:
-            raise RuntimeError(f"benchmark sweep did not compute 8 points: {r.counts}")
+        if r.counts.done != POINTS or r.counts.cached != 0:
+            raise RuntimeError(f"benchmark sweep did not compute {POINTS} points: {r.counts}")
     serial_point = float(r1.table["seconds"].mean())
     return {
         "serial_s": round(serial, 3),
@@ -190,6 +221,167 @@ def interference(prepared) -> dict[str, float]:
     }
 
 
+# `pnsa sweep` at one worker in a fresh interpreter, the same snippet on both sides (bench/baseline.py puts
+# the baseline's pnsa_cli first, or this tree's). Each side's defaults: the baseline draws every point's
+# figures, this tree does not. Every stage function is wrapped in a timer (its numerics alone); the wrapper
+# keeps the function's module, so the stage's code hash is the same. SPEC, GRID and OUT are set in front of it
+# (cli_sweep). Prints one JSON line.
+SWEEP_CLI = r"""
+import dataclasses, functools, glob, json, os, sys, time
+t_process = time.perf_counter()
+import pandas as pd
+import pnsa_cli.cli, pnsa_cli.pipeline.runner, pnsa_cli.sweep.executors, pnsa_cli.sweep.sweep
+from pnsa_cli.pipeline import graph
+
+STAGE_S = []  # (stage, seconds of its function), in the order they ran: at one worker, point after point
+
+
+def timed(stage):
+    run = stage.run
+
+    @functools.wraps(run)
+    def wrapper(*args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return run(*args, **kwargs)
+        finally:
+            STAGE_S.append((stage.name, time.perf_counter() - t0))
+
+    return dataclasses.replace(stage, run=wrapper)
+
+
+wrapped = [timed(s) for s in graph.STAGES]
+if isinstance(graph.STAGES, list):  # the baseline: a list (and a dict by name) its functions read directly
+    graph.STAGES[:] = wrapped
+    graph.BY_NAME.update({s.name: s for s in wrapped})
+else:  # this tree: a tuple the sweep looks up by name ("pnsa_cli.pipeline.graph:STAGES") when it runs
+    graph.STAGES = tuple(wrapped)
+start_s = time.perf_counter() - t_process
+sys.argv = ["pnsa", "sweep", SPEC, "--grid", GRID, "--workers", "1", "--out", OUT, "--quiet"]
+t0 = time.perf_counter()
+pnsa_cli.cli.main()
+command_s = time.perf_counter() - t0
+
+(table_path,) = glob.glob(os.path.join(OUT, "sweeps", "*", "sweep.parquet"))
+table = pd.read_parquet(table_path)
+points, k = [], 0
+for row in table.itertuples():
+    assert row.status == "complete", row
+    man = json.load(open(os.path.join(OUT, row.run_id, "manifest.json")))
+    names = list(man["stages"])
+    functions = STAGE_S[k:k + len(names)]
+    k += len(names)
+    assert [n for n, _ in functions] == names, (functions, names)
+    points.append({
+        "point": int(row.point),
+        "wall_s": float(row.seconds),  # run_point in its worker: the point's wall time
+        "run_s": man["seconds"],  # the runner's own clock (from its run folder's set-up to the report)
+        "stage_functions_s": sum(t for _, t in functions),  # numerics alone
+        "stages_s": sum(s["seconds"] for s in man["stages"].values()),  # with cache writes and figures
+        # this tree only: the stage function with its tables written to the cache and copied into the run
+        "stages_numerics_s": sum(s.get("numerics_seconds", float("nan")) for s in man["stages"].values()),
+    })
+assert k == len(STAGE_S), (k, len(STAGE_S))
+pngs = glob.glob(os.path.join(OUT, "*", "*", "figures", "*.png")) + glob.glob(os.path.join(OUT, "*", "*", "*.png"))
+print(json.dumps({
+    "start_s": start_s, "command_s": command_s, "points": points,
+    "point_figures": len([f for f in pngs if os.sep + "sweeps" + os.sep not in f and os.sep + ".cache" + os.sep not in f]),
+    "sweep_figures": len(glob.glob(os.path.join(OUT, "sweeps", "*", "figures", "*.png"))),
+}))
+"""
+
+
+def cli_sweep(side: str) -> dict:
+    """One `pnsa sweep` at one worker in a fresh process on a fresh runs folder: the snippet's figures and
+    the whole process's wall time (interpreter start-up included) as the parent sees it."""
+    with tempfile.TemporaryDirectory() as tmp:
+        code = f"SPEC, GRID, OUT = {SPEC_REL!r}, {SCALING_GRID!r}, {tmp!r}\n" + SWEEP_CLI
+        run = baseline.run_python if side == "baseline" else baseline.run_current
+        t0 = time.perf_counter()
+        got = run(code, timeout=CLI_TIMEOUT_S)
+        got["process_s"] = time.perf_counter() - t0
+    if len(got["points"]) != POINTS:
+        raise RuntimeError(f"{side}: the sweep ran {len(got['points'])} points, not {POINTS}")
+    got["points_s"] = sum(p["wall_s"] for p in got["points"])
+    return got
+
+
+def split(points: list[dict]) -> dict:
+    """Where a point's wall time goes (medians over the points), and the fraction that is numerics."""
+
+    def med(f) -> float:
+        return round(statistics.median(f(p) for p in points), 4)
+
+    out = {
+        "wall_s": med(lambda p: p["wall_s"]),
+        "stage_functions_s": med(lambda p: p["stage_functions_s"]),
+        "stages_besides_functions_s": med(lambda p: p["stages_s"] - p["stage_functions_s"]),
+        "stage_storage_s": med(lambda p: p["stages_numerics_s"] - p["stage_functions_s"]),
+        "run_bookkeeping_s": med(lambda p: p["run_s"] - p["stages_s"]),
+        "outside_run_clock_s": med(lambda p: p["wall_s"] - p["run_s"]),
+        "numerics_fraction_median": med(lambda p: p["stage_functions_s"] / p["wall_s"]),
+        "manifest_numerics_fraction_median": med(lambda p: p["stages_numerics_s"] / p["wall_s"]),
+    }
+    # the baseline's manifests have no numerics_seconds (its stage seconds include the figures)
+    return {k: v for k, v in out.items() if v == v}
+
+
+def versus_baseline() -> dict:
+    """The 8-point sweep at one worker, baseline and this tree alternating; the fastest round of each."""
+    baseline.ensure()
+    rounds: dict[str, list[dict]] = {"baseline": [], "current": []}
+    for k in range(BASELINE_ROUNDS):
+        for side in ("baseline", "current") if k % 2 == 0 else ("current", "baseline"):
+            rounds[side].append(cli_sweep(side))
+            r = rounds[side][-1]
+            print(f"  {side:>8} round {k + 1}/{BASELINE_ROUNDS}: command {r['command_s']:.2f} s (process {r['process_s']:.2f} s, "
+                  f"start-up {r['start_s']:.2f} s), points {r['points_s']:.2f} s, {r['point_figures']} point figures", flush=True)
+    old = min(rounds["baseline"], key=lambda r: r["command_s"])
+    new = min(rounds["current"], key=lambda r: r["command_s"])
+    ratio = old["command_s"] / new["command_s"]
+    new_split = split(new["points"])
+
+    def side(r: dict, name: str) -> dict:
+        keep = ("start_s", "command_s", "process_s", "points_s", "point_figures", "sweep_figures")
+        return {**{k: round(r[k], 3) for k in keep}, "command_s_rounds": [round(x["command_s"], 3) for x in rounds[name]]}
+
+    return {
+        "command": f"pnsa sweep {SPEC_REL} --grid {SCALING_GRID} --workers 1 --out <fresh folder> --quiet",
+        "baseline_commit": baseline.COMMIT,
+        "points": POINTS,
+        "rounds": BASELINE_ROUNDS,
+        "note": "each side in a fresh interpreter with its own defaults: the baseline draws every point's stage "
+        "figures (it always did), this tree draws none (pnsa sweep --figures asks for them); both draw the sweep's "
+        "figures and page. command_s: the CLI call after both imported the CLI, sweep and runner modules (start_s); "
+        "process_s: the whole subprocess as the parent sees it; points_s: the sum of the points' wall times. "
+        "Fastest round (by command_s) of each side.",
+        "baseline": side(old, "baseline"),
+        "current": side(new, "current"),
+        "ratio": round(ratio, 3),
+        "ratio_process": round(old["process_s"] / new["process_s"], 3),
+        "ratio_points": round(old["points_s"] / new["points_s"], 3),
+        "target_ratio": TARGET_RATIO,
+        "meets_target": ratio >= TARGET_RATIO,
+        "split": {
+            "note": "medians over the points of each side's fastest round. wall: run_point in its worker; "
+            "stage_functions: the Stage.run functions alone (numerics); stages_besides_functions: the manifest's "
+            "stage seconds minus that (tables written to the cache and copied into the run folder, figures, "
+            "stage.json read back); stage_storage (this tree): the manifest's numerics_seconds minus the functions "
+            "(the cache write and the copy alone); run_bookkeeping: the run's manifest seconds minus its stages "
+            "(spec.yaml, manifest writes, metrics table); outside_run_clock: wall minus the run's manifest seconds "
+            "(spec parse, environment and git, reserving and publishing the run folder, report.html, which is "
+            "written after the manifest's clock stops, and reading the run back for the sweep table). "
+            "numerics_fraction = stage functions / wall (judged); manifest_numerics_fraction = the stages' "
+            "numerics_seconds / wall.",
+            "current": new_split,
+            "baseline": split(old["points"]),
+            "target_numerics_fraction": TARGET_NUMERICS,
+            "meets_target": new_split["numerics_fraction_median"] >= TARGET_NUMERICS,
+            "current_points": new["points"],
+        },
+    }
+
+
 def main() -> None:
     scaling = sweep(SCALING_GRID)
     probe = interference(scaling)
@@ -211,8 +403,19 @@ def main() -> None:
     def median(key: str) -> float:
         return round(statistics.median(r[key] for r in rounds), 3)
 
-    speedup = median("speedup")
+    efficiency = median("efficiency")
+    versus = versus_baseline()
+    v, sp = versus, versus["split"]["current"]
+    print(
+        f"  {POINTS}-point sweep at one worker: baseline {v['baseline']['command_s']:.2f} s, this tree "
+        f"{v['current']['command_s']:.2f} s -> {v['ratio']:.2f}x (target >= {TARGET_RATIO}x; whole process "
+        f"{v['ratio_process']:.2f}x, points alone {v['ratio_points']:.2f}x); a point: {sp['wall_s']:.3f} s, of which "
+        f"{sp['stage_functions_s']:.3f} s stage functions -> {sp['numerics_fraction_median']:.2f} numerics "
+        f"(target >= {TARGET_NUMERICS}; with the stages' cache writes {sp['manifest_numerics_fraction_median']:.2f})",
+        flush=True,
+    )
 
+    n = OVERHEAD_POINTS
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
         with InProcessExecutor() as ex:  # fill the cache
@@ -222,27 +425,32 @@ def main() -> None:
         _, pool_hits, rp = timed(sweep(OVERHEAD_GRID, "bench-pool"), out, ProcessPoolExecutor(2))
         dask_start, dask_hits, rd = timed(sweep(OVERHEAD_GRID, "bench-dask"), out, DaskExecutor(workers=2, processes=True))
     for kind, r in (("pool", rp), ("dask", rd)):
-        if r.counts.cached != 16:  # e.g. pnsa sources edited while the benchmark ran (new code hash)
+        if r.counts.cached != n:  # e.g. pnsa sources edited while the benchmark ran (new code hash)
             raise RuntimeError(f"overhead sweep on the {kind} was not all cache hits: {r.counts}")
-    n = 16
     result = {
+        "quick": QUICK,
+        **({"note": "--quick: 2 points, one round: a check that the script runs, not a measurement"} if QUICK else {}),
         "spec": str(SPEC.relative_to(ROOT)),
         "cpu_count": os.cpu_count(),
         "load_average_1min": os.getloadavg()[0],
         "scaling": {
             "grid": SCALING_GRID,
-            "points": 8,
+            "points": POINTS,
             "rounds": rounds,
-            "speedup_median": speedup,
+            "speedup_median": median("speedup"),
             "ceiling_median": median("ceiling"),
-            "efficiency_median": median("efficiency"),
+            "efficiency_median": efficiency,
             "point_slowdown_median": median("point_slowdown"),
-            "target_speedup": TARGET_SPEEDUP,
-            "meets_target": speedup >= TARGET_SPEEDUP,
+            "target_efficiency": TARGET_EFFICIENCY,
+            "meets_target": efficiency >= TARGET_EFFICIENCY,
+            "retired_target_speedup": RETIRED_SPEEDUP,
             "interference": probe,
             "note": "speedup = serial / pool; ceiling = serial / two bare forked processes running the same points; "
-            "efficiency = bare / pool; point_slowdown = mean point time in the bare processes / serially",
+            "efficiency = bare / pool = speedup / ceiling (issue 16 target: >= 0.9); point_slowdown = mean point "
+            "time in the bare processes / serially. The 1.8x speedup of issue 8 is retired (issue 16): the bare "
+            "ceiling itself is 1.5-1.7x on this VM. Points without their stage figures (this tree's default).",
         },
+        "versus_baseline": versus,
         "executor_overhead": {
             "grid": OVERHEAD_GRID,
             "points": n,
@@ -259,11 +467,13 @@ def main() -> None:
     store.write_json(path, result)
     s, o = result["scaling"], result["executor_overhead"]
     print(
-        f"8-point sweep, median of {ROUNDS} rounds: speedup {s['speedup_median']:.2f}x with 2 workers "
-        f"(target >= {TARGET_SPEEDUP}x); two bare processes reach {s['ceiling_median']:.2f}x (executor efficiency "
-        f"{s['efficiency_median']:.2f}); a point runs {s['point_slowdown_median']:.2f}x slower while the other vCPU "
-        f"runs one; per cached point: pool {o['pool_per_point_s'] * 1e3:.0f} ms, Dask {o['dask_per_point_s'] * 1e3:.0f} ms "
-        f"(cluster start {o['dask_cluster_start_s']:.1f} s) -> {path.relative_to(ROOT)}"
+        f"{POINTS}-point sweep, median of {ROUNDS} rounds: 2-worker efficiency {s['efficiency_median']:.2f} of the bare "
+        f"ceiling (target >= {TARGET_EFFICIENCY}; speedup {s['speedup_median']:.2f}x, two bare processes reach "
+        f"{s['ceiling_median']:.2f}x); a point runs {s['point_slowdown_median']:.2f}x slower while the other vCPU "
+        f"runs one; vs baseline {v['ratio']:.2f}x (target >= {TARGET_RATIO}x), numerics {sp['numerics_fraction_median']:.2f} "
+        f"of a point (target >= {TARGET_NUMERICS}); per cached point: pool {o['pool_per_point_s'] * 1e3:.0f} ms, "
+        f"Dask {o['dask_per_point_s'] * 1e3:.0f} ms (cluster start {o['dask_cluster_start_s']:.1f} s) "
+        f"-> {path.relative_to(ROOT)}{' (--quick)' if QUICK else ''}"
     )
 
 
