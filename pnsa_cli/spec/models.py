@@ -587,6 +587,11 @@ class Emulation(Section):
     )  # fmt: skip
     schedule_points: int = count("Initial nodes of the schedule table q_m(q_j) (refined where needed)", 33, ge=5, le=2001)
     program_intervals: int = count("Periodic Hermite intervals of the programmable law q_m(t) over the period", 40, ge=2, le=1000)
+    co_optimise: bool = Field(
+        False, description="Also optimise the robot's trajectory with the slider law (the co-design's grid, windows, ranges "
+        "and speed limits; the other joints' springs refitted on the new trajectory): one more comparison row",
+    )  # fmt: skip
+    co_optimise_iterations: int = count("Iteration cap of that co-optimisation (SLSQP over the trajectory and the law)", 300, ge=1, le=100000)
     map_q_points: int = count("Deflection points of the exact torque map the emulation builds over its range", 97, ge=11, le=2001)
     map_q_m_points: int = count("Slider positions of that map", 10, ge=4, le=201)
 

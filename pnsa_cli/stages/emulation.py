@@ -19,6 +19,7 @@ import pandas as pd
 from scipy.optimize import brentq
 
 from pnsa_cli.dynamics.models import TorqueMap
+from pnsa_cli.emulation.cooptimise import CoOptimised, SliderLaw, co_optimise
 from pnsa_cli.emulation.energy import (
     CycleSummary,
     JointDrive,
@@ -30,7 +31,7 @@ from pnsa_cli.emulation.energy import (
     schedule_task,
 )
 from pnsa_cli.emulation.maps import ExactComposite, SliderDrive, SplineMap, Transmission
-from pnsa_cli.emulation.programmable import optimise_programmable
+from pnsa_cli.emulation.programmable import ProgrammableResult, optimise_programmable
 from pnsa_cli.emulation.schedule import SpringSchedule, emulate_spring
 from pnsa_cli.errors import NumericsError, SpecError
 from pnsa_cli.mechanisms.composite import CompositeModel
@@ -38,17 +39,24 @@ from pnsa_cli.papers import braun2018
 from pnsa_cli.results import Check, Metric, StageOutput, Table
 from pnsa_cli.spec import Spec
 from pnsa_cli.stages.actuator import calibrated_params
+from pnsa_cli.stages.codesign import codesign_robot
 from pnsa_cli.stages.codesigned import joint_samples, spring_function, sprung_joint_names, sprung_joints
 from pnsa_cli.stages.common import Stage
 from pnsa_cli.tolerances import EMU_EXACT_CHECK_POINTS, EMU_EXACT_CHECK_RTOL, EMU_LIMIT_RTOL, EMU_MAP_MARGIN
+from pnsa_cli.trajectory.cost import TrajectoryCost
+from pnsa_cli.trajectory.designs import spring_options
+from pnsa_cli.trajectory.hermite_traj import StopWindow, parameterize, time_grid
+from pnsa_cli.trajectory.optimize import range_constraints, trajectory_constraints
 
 OPTIONS = ("none", "linear", "spool", "emulation", "programmable")
+CO_OPTION = "cooptimised"  # one more row when emulation.co_optimise is set
 OPTION_LABELS = {
     "none": "no spring",
     "linear": "passive linear spring (best on this trajectory)",
     "spool": "passive co-designed spring (spool)",
     "emulation": "PNSA emulating the spring, q_m(q_j)",
     "programmable": "PNSA with its optimised law q_m(t)",
+    CO_OPTION: "PNSA law q_m(t) and the trajectory optimised together",
 }
 
 
@@ -159,6 +167,10 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     else:
         rejected = None
     tick(3, 3)
+    co = None
+    if em.co_optimise:
+        co = _cooptimise(spec, s, schedule, spline, exact, opt, emu, inputs["codesign"],
+                         progress("slider law and trajectory co-optimised"))  # fmt: skip
     a, b = best_affine_spring(s.law)
     target = s.w(s.law.q_j)
     summaries = {
@@ -168,8 +180,11 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
         "emulation": emu.summary,
         "programmable": prog.summary,
     }
+    if co is not None:
+        summaries[CO_OPTION] = co.ev.summary
     facts = _Facts(s, schedule, emu, prog, target, summaries, em.slider_energy_weight, opt, rejected,
-                   *_exact_check(exact, s, schedule, {"emulation": emu, "programmable": prog}))  # fmt: skip
+                   *_exact_check(exact, s, schedule, {"emulation": emu, "programmable": prog}),
+                   co=co, others_C11=_others_c11(inputs["codesign"], em.design, em.trajectory, s.joint))  # fmt: skip
     checks = emulation_checks(facts, em.tolerance, spec.limits)
     tables = {
         "schedule": _schedule_table(facts),
@@ -177,6 +192,73 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
         "comparison": _comparison_table(facts, checks, spec.limits),
     }
     return StageOutput(tables=tables, metrics=_metrics(facts, a, b), notes=_notes(facts, a, b), checks=checks)
+
+
+@dataclass(frozen=True)
+class _CoDesign:
+    """The co-optimised option: the law on the exact map along its own trajectory (the co-design's report grid),
+    that time law, the co-designed spring w(q_j) there [Nm], the other joints' C (11) on it [N^2 m^2 s], and
+    the optimiser's result (on the co-design's quadrature grid and the spline map)."""
+
+    ev: TaskEvaluation
+    law: TimeLaw
+    target: np.ndarray
+    C_others: float
+    result: CoOptimised
+
+
+def _others_c11(codesign_output: StageOutput, design: str, trajectory: str, joint: int) -> float:
+    """C (11) of every joint but `joint` (1-based) with its co-designed spring, from the trajectory table."""
+    traj = codesign_output.tables["trajectory"].frame
+    sel = traj[(traj.design == design) & (traj.trajectory == trajectory) & (traj.joint != joint)]
+    return 0.5 * float((sel.weight * sel.u**2).sum())
+
+
+def _cooptimise(spec: Spec, s: _Setup, schedule: SpringSchedule, spline: TorqueMap, exact: ExactComposite,
+                opt: ProgrammableResult, emu: TaskEvaluation, codesign_output: StageOutput, tick) -> _CoDesign:
+    """The slider law and the robot's trajectory optimised together (emulation/cooptimise.py), from the co-design's
+    trajectory and the fixed-trajectory optimum, on the co-design's grid, windows, ranges and speed limits; the
+    other joints keep the kind of spring the emulation delivers, refitted at every trajectory."""
+    em, cd, task = spec.emulation, spec.codesign, spec.task
+    rs = codesign_robot(spec)
+    robot, e, tr = rs.robot, s.joint - 1, s.transmission
+    windows = [StopWindow(t1=w.t[0], t2=w.t[1], q_bar=rs.q_bar[i], name=w.name, rest=w.stop) for i, w in enumerate(task.waypoints)]
+    grid = time_grid(task.period, cd.time_intervals, cd.gauss_points)
+    par = parameterize(robot.n, grid, windows, periodic=task.periodic)
+    others = rs.sprung.copy()
+    others[e] = False
+    springs = spring_options(em.design, rs.q_min, rs.q_max, cd.spring_intervals, cd.lambda_nonlinear, sprung=others) if others.any() else None
+    cost = TrajectoryCost(robot, grid, springs)
+    nodes = codesign_output.tables["nodes"].frame
+    sel = nodes[(nodes.design == em.design) & (nodes.trajectory == em.trajectory) & (nodes.vector == "X")]
+    X0 = sel.sort_values(["joint", "index"])["value"].to_numpy(float)
+    # q_m^s(t): the fixed-spring schedule along the co-design's trajectory, a fixed function of time
+    r0 = cost.evaluate(X0, gradient=False)
+    law_q_m = SliderLaw(schedule.q_m_at(r0.q[:, e]), schedule.slope_at(r0.q[:, e]) * r0.qd[:, e], opt.n_intervals, opt.t0, opt.period)
+    A, b = trajectory_constraints(par, rs.q_min, rs.q_max, rs.v_max)
+    # the emulated joint stays on the torque map (PNSA angles mapped back to the joint)
+    qa, qb = np.sort(np.array([spline.q[0], spline.q[-1]]) / tr.n_t + tr.q_j0)
+    lo, hi = np.full(robot.n, -np.inf), np.full(robot.n, np.inf)
+    lo[e], hi[e] = qa + 1e-9 * (qb - qa), qb - 1e-9 * (qb - qa)
+    Am, bm = range_constraints(par, lo, hi)
+    # the slider's bounds at the report grid's samples, where the rows are judged (q_m^s sampled there too)
+    rep0 = cost.report(X0)
+    fine = SliderLaw(schedule.q_m_at(rep0.q[:, e]), schedule.slope_at(rep0.q[:, e]) * rep0.qd[:, e], opt.n_intervals, opt.t0, opt.period)
+    tick(0, 1)
+    res = co_optimise(cost, par, X0, np.vstack([A, Am]), np.concatenate([b, bm]), e, law_q_m, opt.delta, SplineMap(spline), tr,
+                      s.slider, em.slider_energy_weight, opt.beta, spec.limits.slider_speed, em.co_optimise_iterations, cd.tolerance,
+                      bounds_t=rep0.t, bounds_law=fine)  # fmt: skip
+    # judged like the other rows: on the exact map, along the co-design's report grid
+    rep1 = cost.report(res.X)
+    law = TimeLaw(rep1.t, rep1.q[:, e], rep1.qd[:, e], rep1.u0[:, e], rep1.weights, float(task.period))
+    Phi, dPhi = fine.rows(rep1.t)
+    q_m = np.clip(fine.base + Phi @ res.delta, s.slider.q_m_min, s.slider.q_m_max)
+    q_m_dot = fine.base_dot + dPhi @ res.delta
+    warm = emu.state if emu.state.shape == (4, law.t.size) else None
+    ev = evaluate_task(law, q_m, q_m_dot, exact, tr, s.slider, s.joint_drive, state=warm)
+    C_others = 0.5 * sum(float(rep1.weights @ rep1.u[:, i] ** 2) for i in range(robot.n) if i != e)
+    tick(1, 1)
+    return _CoDesign(ev, law, s.w(law.q_j), C_others, res)
 
 
 @dataclass(frozen=True)
@@ -194,14 +276,28 @@ class _Facts:
     rejected: TaskEvaluation | None  # the optimised law when it was worse on the exact map
     exact_error: float  # largest |reported - fresh exact solve| / torque scale at random samples [1]
     table_error: float  # largest |exact torque at the table's q_m - w| / torque scale at random reachable angles [1]
+    co: _CoDesign | None = None  # the co-optimised option (emulation.co_optimise)
+    others_C11: float = 0.0  # C (11) of the robot's other joints with their co-designed springs on the co-design's trajectory
 
-    def reachable(self) -> np.ndarray:
-        """Per sample: w(q_j) within the exact torque band over the slider range (nodes' band, linear in q_j)."""
+    @property
+    def options(self) -> tuple[str, ...]:
+        return (*OPTIONS, CO_OPTION) if self.co is not None else OPTIONS
+
+    def robot_C11(self, option: str) -> float:
+        """C (11) of the whole robot for an option: the emulated joint's and the other joints' on that option's trajectory."""
+        others = self.co.C_others if option == CO_OPTION else self.others_C11
+        return self.summaries[option].C11 + others
+
+    def reachable(self, q_j: np.ndarray | None = None, target: np.ndarray | None = None) -> np.ndarray:
+        """Per sample: w(q_j) within the exact torque band over the slider range (nodes' band, linear in q_j); of the
+        co-design's time law unless other samples q_j [rad] and their w [Nm] are given."""
         sc = self.schedule
-        lo = np.interp(self.setup.law.q_j, sc.q_j, sc.band_min)
-        hi = np.interp(self.setup.law.q_j, sc.q_j, sc.band_max)
+        q_j = self.setup.law.q_j if q_j is None else q_j
+        target = self.target if target is None else target
+        lo = np.interp(q_j, sc.q_j, sc.band_min)
+        hi = np.interp(q_j, sc.q_j, sc.band_max)
         slack = 1e-9 * sc.torque_scale
-        return (self.target >= lo - slack) & (self.target <= hi + slack)
+        return (target >= lo - slack) & (target <= hi + slack)
 
 
 def _exact_check(exact: ExactComposite, s: _Setup, schedule: SpringSchedule, laws: dict[str, TaskEvaluation]) -> tuple[float, float]:
@@ -293,8 +389,9 @@ def emulation_checks(f: _Facts, tolerance: float, limits) -> list[Check]:
         else f"the PNSA's own equilibrium is stable along the whole schedule (n_t^2 k_a >= {np.min(f.emu.k_joint):.3g} Nm/rad)",
         float(np.min(f.emu.k_joint)), 0.0, "Nm/rad",
     ))  # fmt: skip
+    pnsa_rows = [o for o in f.options if o in ROW_CHECKS]
     for name, limit, unit, attr, what in _limits(limits):
-        worst = max(("emulation", "programmable"), key=lambda o: getattr(f.summaries[o], attr))
+        worst = max(pnsa_rows, key=lambda o: getattr(f.summaries[o], attr))
         v = float(getattr(f.summaries[worst], attr))
         ok = _within(v, limit)
         checks.append(Check(
@@ -303,7 +400,33 @@ def emulation_checks(f: _Facts, tolerance: float, limits) -> list[Check]:
             v, float(limit), unit,
         ))  # fmt: skip
     checks.append(_programmable_check(f))
+    if f.co is not None:
+        checks += _cooptimised_checks(f)
     return checks
+
+
+def _cooptimised_checks(f: _Facts) -> list[Check]:
+    """The co-optimisation converged within its bounds, and its design is no worse for the whole robot than the
+    slider law on the co-design's trajectory (C (11) of every joint + mu E_s, on the exact map)."""
+    r = f.co.result
+    ok = r.success and r.violation <= 1e-8
+    out = [Check(
+        "cooptimise_converged", "pass" if ok else "warn",
+        f"the co-optimisation of the slider law and the trajectory converged in {r.iterations} iterations (J {r.start_value:.4g} -> "
+        f"{r.final_value:.4g} N^2 m^2 s on its grid)" if ok
+        else f"the co-optimisation stopped early ({r.message}; bounds violated by {r.violation:.2g}): its row is an upper bound",
+        float(r.iterations), float("nan"), "1",
+    )]  # fmt: skip
+    J_p = f.robot_C11("programmable") + f.weight * f.summaries["programmable"].slider_energy
+    J_c = f.robot_C11(CO_OPTION) + f.weight * f.summaries[CO_OPTION].slider_energy
+    out.append(Check(
+        "cooptimised_not_worse", "pass" if J_c <= J_p * (1.0 + 1e-9) else "warn",
+        f"whole robot, C (11) + mu E_s: {J_c:.4g} co-optimised against {J_p:.4g} N^2 m^2 s with the law alone on the "
+        f"co-design's trajectory ({_pct(J_c, J_p)})" + ("" if J_c <= J_p * (1.0 + 1e-9) else
+        "; optimised on the spline map and the co-design's grid, it is worse on the exact map and the report grid"),
+        J_c, J_p, "N^2 m^2 s",
+    ))  # fmt: skip
+    return out
 
 
 def _within(value: float, limit: float) -> bool:
@@ -326,6 +449,7 @@ def _limits(limits) -> list[tuple[str, float, str, str, str]]:
 ROW_CHECKS = {
     "emulation": ("emulation_residual", "exact_torque", "schedule_continuous", "stable_branch"),
     "programmable": ("exact_torque", "programmable_not_worse"),
+    CO_OPTION: ("cooptimise_converged", "cooptimised_not_worse"),
 }
 
 
@@ -357,25 +481,29 @@ def _schedule_table(f: _Facts) -> Table:
     s, law = f.setup, f.setup.law
     reach = f.reachable()
     frames = []
-    for label, ev in (("emulation", f.emu), ("programmable", f.prog)):
+    laws = [("emulation", f.emu, law, f.target, reach), ("programmable", f.prog, law, f.target, reach)]
+    if f.co is not None:
+        laws.append((CO_OPTION, f.co.ev, f.co.law, f.co.target, f.reachable(f.co.law.q_j, f.co.target)))
+    for label, ev, lw, target, ok in laws:
         frames.append(pd.DataFrame({
-            "schedule": label, "t": law.t, "q_joint": law.q_j, "q": ev.q, "q_m": ev.q_m, "q_m_dot": ev.q_m_dot,
-            "target_torque": f.target, "realised_torque": ev.tau_j, "residual": ev.tau_j - f.target, "u0": law.u0,
+            "schedule": label, "t": lw.t, "q_joint": lw.q_j, "q": ev.q, "q_m": ev.q_m, "q_m_dot": ev.q_m_dot,
+            "target_torque": target, "realised_torque": ev.tau_j, "residual": ev.tau_j - target, "u0": lw.u0,
             "actuator_torque": ev.u, "slider_force": ev.F_m, "slider_speed": s.slider.L0 * ev.q_m_dot,
             "slider_power": ev.slider_power, "slider_power_electrical": ev.slider_power_electrical,
             "joint_power_electrical": ev.joint_power_electrical, "k_joint": ev.k_joint, "stable": ev.stable,
-            "reachable": reach, "weight": law.weights,
+            "reachable": ok, "weight": lw.weights,
         }))  # fmt: skip
     return Table(
         pd.concat(frames, ignore_index=True),
         {
-            "schedule": "emulation|programmable", "t": "s", "q_joint": "rad", "q": "rad (PNSA angle)", "q_m": "1", "q_m_dot": "1/s",
+            "schedule": f"emulation|programmable|{CO_OPTION}", "t": "s", "q_joint": "rad", "q": "rad (PNSA angle)", "q_m": "1", "q_m_dot": "1/s",
             "target_torque": "Nm", "realised_torque": "Nm", "residual": "Nm", "u0": "Nm", "actuator_torque": "Nm",
             "slider_force": "N", "slider_speed": "m/s", "slider_power": "W", "slider_power_electrical": "W",
             "joint_power_electrical": "W", "k_joint": "Nm/rad", "stable": "bool", "reachable": "bool", "weight": "s",
         },
         f"the PNSA on joint {s.name} along the task: the schedule q_m(q_j) run in time (emulation) and the optimised law q_m(t) "
-        "(programmable); target w(q_j) (the co-designed spring), realised joint torque tau_j = tau_j0 + n_t f_a (exact model), "
+        f"(programmable) on the co-design's trajectory, and ({CO_OPTION}, with emulation.co_optimise) the law optimised with the "
+        "trajectory, along that trajectory; target w(q_j) (the co-designed spring), realised joint torque tau_j = tau_j0 + n_t f_a (exact model), "
         "actuator torque u = u0 - tau_j (13), slider force F_m (21) along +q_m, mechanical power F_m L0 dq_m/dt, electrical "
         "power max(P, 0)/eta + c_h F_m^2; k_joint = n_t^2 k_a at a fixed slider; reachable: w lies in the slider's torque band",
     )  # fmt: skip
@@ -413,10 +541,12 @@ def _row_verdict(f: _Facts, option: str, checks: list[Check], limits) -> str:
 
 def _comparison_table(f: _Facts, checks: list[Check], limits) -> Table:
     rows = []
-    for o in OPTIONS:
+    for o in f.options:
         sm = f.summaries[o]
         rows.append({
-            "option": o, "description": OPTION_LABELS[o], "joint": f.setup.name, "C11": sm.C11, "objective": objective(sm, f.weight),
+            "option": o, "description": OPTION_LABELS[o], "joint": f.setup.name,
+            "trajectory": "co-optimised" if o == CO_OPTION else "co-design", "C11": sm.C11, "C11_robot": f.robot_C11(o),
+            "objective": objective(sm, f.weight),
             "mean_abs_u": sm.mean_abs_u,
             "peak_abs_u": sm.peak_abs_u, "slider_energy": sm.slider_energy, "slider_work_net": sm.slider_work_net,
             "joint_energy": sm.joint_energy, "total_energy": sm.total_energy, "peak_slider_speed": sm.peak_slider_speed,
@@ -426,11 +556,14 @@ def _comparison_table(f: _Facts, checks: list[Check], limits) -> Table:
     return Table(
         pd.DataFrame(rows),
         {
-            "option": "|".join(OPTIONS), "description": "", "joint": "", "C11": "N^2 m^2 s", "objective": "N^2 m^2 s", "mean_abs_u": "Nm",
+            "option": "|".join((*OPTIONS, CO_OPTION)), "description": "", "joint": "", "trajectory": "co-design|co-optimised",
+            "C11": "N^2 m^2 s", "C11_robot": "N^2 m^2 s", "objective": "N^2 m^2 s", "mean_abs_u": "Nm",
             "peak_abs_u": "Nm", "slider_energy": "J", "slider_work_net": "J", "joint_energy": "J", "total_energy": "J",
             "peak_slider_speed": "m/s", "peak_slider_force": "N", "peak_slider_power": "W", "verdict": "pass|warn|fail|reference",
         },
-        f"joint {f.setup.name} over one cycle of the same trajectory, per option: Schmit & Okada's C (11), the objective "
+        f"joint {f.setup.name} over one cycle, per option, on the co-design's trajectory (or, for '{CO_OPTION}', on the trajectory "
+        "optimised with the slider law): Schmit & Okada's C (11) of the joint, C11_robot of every joint (the others with "
+        "their co-designed springs, refitted on a new trajectory), the objective "
         f"C + mu E_s (mu = {f.weight:g} N m s), mean and peak |u|, electrical energy of the slider drive (positive work only) and "
         "of the joint motor, their total; verdict: the checks that concern that PNSA row and the slider limits on its own "
         "peaks, 'reference' for the ideal passive options (the spool stage judges cut spools)",
@@ -449,12 +582,16 @@ def _metrics(f: _Facts, a: float, b: float) -> list[Metric]:
         Metric("linear_spring_slope", b, "Nm/rad", "its slope b"),
         Metric("program_iterations", float(f.opt.iterations), "1", "SLSQP iterations of the programmable law (on the spline map)"),
     ]
-    for o in OPTIONS:
+    for o in f.options:
         out += [
             Metric(f"C11_{o}", sm[o].C11, "N^2 m^2 s", f"C (11), {OPTION_LABELS[o]}"),
+            Metric(f"C11_robot_{o}", f.robot_C11(o), "N^2 m^2 s", f"C (11) of every joint, {OPTION_LABELS[o]}"),
             Metric(f"total_energy_{o}", sm[o].total_energy, "J", f"electrical energy per cycle, {OPTION_LABELS[o]}"),
         ]
-    for o in ("emulation", "programmable"):
+    if f.co is not None:
+        out.append(Metric("cooptimise_iterations", float(f.co.result.iterations), "1",
+                          "SLSQP iterations of the slider law and trajectory optimised together"))  # fmt: skip
+    for o in [o for o in f.options if o in ROW_CHECKS]:
         out += [
             Metric(f"slider_energy_{o}", sm[o].slider_energy, "J", f"slider drive energy per cycle (positive work only), {OPTION_LABELS[o]}"),
             Metric(f"peak_slider_force_{o}", sm[o].peak_slider_force, "N", f"largest slider holding force, {OPTION_LABELS[o]}"),
@@ -490,6 +627,14 @@ def _notes(f: _Facts, a: float, b: float) -> list[str]:
         f"N^2 m^2 s; best linear spring w = {a:.4g} Nm {'-' if b < 0 else '+'} {abs(b):.4g} Nm/rad q_j gives {sm['linear'].C11:.4g}.",
         "The joint motor model is the spec's (emulation.joint_motor); the energies depend on it, C (11) does not.",
     ]
+    if f.co is not None:
+        c, p = f.summaries[CO_OPTION], f.summaries["programmable"]
+        lines.append(
+            f"Co-optimised with the trajectory: the joint's C (11) {p.C11:.4g} -> {c.C11:.4g} N^2 m^2 s, the whole robot's "
+            f"{f.robot_C11('programmable'):.4g} -> {f.robot_C11(CO_OPTION):.4g} ({_pct(f.robot_C11(CO_OPTION), f.robot_C11('programmable'))}), "
+            f"slider energy {p.slider_energy:.3g} -> {c.slider_energy:.3g} J, total {p.total_energy:.3g} -> {c.total_energy:.3g} J per cycle "
+            "(the other joints' springs refitted on the new trajectory; the spool rows stay on the co-design's)."
+        )  # fmt: skip
     if f.rejected is not None:
         lines.append("The law optimised on the spline map did worse on the exact map; the programmable row repeats the emulation.")
     elif not f.opt.success:
@@ -516,6 +661,8 @@ STAGE = Stage(
     reads=(
         "emulation", "mechanism.fe_reading", "mechanism.imperfection_torque", "mechanism.q_m_max", "dynamics.efficiency",
         "task.period", "limits.slider_force", "limits.drive_power", "limits.slider_speed",
+        # emulation.co_optimise runs the co-design's outer loop again (its upstream key covers these too)
+        "codesign", "task", "robot",
     ),
     needs=("calibration", "codesign"),
     tables=("schedule", "nodes", "comparison"),
@@ -530,12 +677,26 @@ STAGE = Stage(
         "pnsa_cli.mechanisms.elastica",
         "pnsa_cli.mechanisms.leaf_spring",
         "pnsa_cli.papers.braun2018",
+        "pnsa_cli.papers.schmit2012",
+        "pnsa_cli.robot.ik",
         "pnsa_cli.robot.model",
+        "pnsa_cli.robot.numeric_ik",
+        "pnsa_cli.robot.task_ik",
+        "pnsa_cli.springs.cost",
         "pnsa_cli.springs.hermite",
+        "pnsa_cli.springs.qp",
         "pnsa_cli.stages.actuator",
+        "pnsa_cli.stages.codesign",  # codesign_robot: the robot and task as the co-design resolved them
         "pnsa_cli.stages.codesigned",
         "pnsa_cli.stages.common",
         "pnsa_cli.tolerances",
+        "pnsa_cli.trajectory.blas",
+        "pnsa_cli.trajectory.cost",
+        "pnsa_cli.trajectory.designs",
+        "pnsa_cli.trajectory.hermite_traj",
+        "pnsa_cli.trajectory.initial",
+        "pnsa_cli.trajectory.optimize",
+        "pnsa_cli.trajectory.sqp",
     ),
     requires=("actuator", "mechanism", "robot", "task", "codesign"),
     check=check,

@@ -282,6 +282,11 @@ class TrajectoryCost:
         self._last_deriv = d if gradient else None
         return res
 
+    def inverse_dynamics_derivatives(self, X: np.ndarray):
+        """The RNEA derivatives du0/dq, du0/dqd, du0/dqdd (S, n, n) at X's samples, as the gradient used them."""
+        self.evaluate(X, gradient=True)
+        return self._last_deriv
+
     def report(
         self, X: np.ndarray, n_min_intervals: int = TRAJ_REPORT_MIN_INTERVALS, n_gauss: int = TRAJ_REPORT_GAUSS_POINTS
     ) -> CostResult:

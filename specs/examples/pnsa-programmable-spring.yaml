@@ -51,6 +51,7 @@ emulation:
   tolerance: 0.01             # Nm
   joint_motor: {efficiency: 0.7, resistance: 1.0, torque_constant: 3.0}
   slider_energy_weight: 4.5   # N m s: k_t^2 / (2 R), a joule of slider energy counts like a joule of copper loss
+  co_optimise: true           # one more row: the slider law and the arm's trajectory optimised together
 limits:
   slider_force: 200.0         # N, a small ball-screw drive
   slider_speed: 0.1           # m/s

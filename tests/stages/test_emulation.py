@@ -179,3 +179,51 @@ def test_the_emulation_figures_are_readable_alone_and_overlaid(urdf, pendulum):
             problems[name] = found
         plt.close(fig)
     assert not problems, problems
+
+
+@pytest.fixture(scope="module")
+def cooptimised(urdf):
+    return stage_outputs(_data(urdf), {"emulation.co_optimise": True})
+
+
+def test_co_optimising_the_trajectory_adds_a_row_no_worse_for_the_robot(cooptimised, pendulum):
+    rows = _rows(cooptimised)
+    assert list(rows.index) == ["none", "linear", "spool", "emulation", "programmable", "cooptimised"]
+    assert rows.loc["cooptimised", "trajectory"] == "co-optimised" and set(rows.trajectory[:-1]) == {"co-design"}
+    # the fixed-trajectory rows are the same as without co_optimise
+    base = _rows(pendulum)
+    for o in base.index:
+        assert rows.loc[o, "C11"] == pytest.approx(base.loc[o, "C11"], rel=1e-12), o
+    # one joint: the robot's C (11) is the joint's
+    np.testing.assert_allclose(rows.C11_robot, rows.C11, rtol=1e-12)
+    for name in ("cooptimised_not_worse", "cooptimise_converged"):
+        assert check(cooptimised, "emulation", name).status == "pass", name
+    J = rows.C11_robot + 0.0 * rows.slider_energy  # no slider-energy weight in this spec
+    assert J["cooptimised"] <= J["programmable"]
+    assert rows.loc["cooptimised", "verdict"] == "pass"
+    # its law is stored along its own trajectory, which differs from the co-design's and keeps the task's windows
+    co, prog = _law(cooptimised, "cooptimised"), _law(cooptimised, "programmable")
+    assert co.t.size == prog.t.size and not np.allclose(co.q_joint, prog.q_joint)
+    for t, q in ((0.25, -0.35), (1.75, 0.4)):
+        k = int(np.argmin(np.abs(co.t - t)))
+        assert co.q_joint.iloc[k] == pytest.approx(q, abs=1e-9)
+    # C (11) of the stored row from its own samples (u = u0 - tau_j)
+    assert rows.loc["cooptimised", "C11"] == pytest.approx(0.5 * np.sum(co.weight * co.actuator_torque**2), rel=1e-9)
+    assert {m.name for m in cooptimised["emulation"].metrics} >= {"C11_cooptimised", "C11_robot_cooptimised", "cooptimise_iterations"}
+
+
+@pytest.mark.slow  # every figure drawn and checked pixel by pixel
+def test_the_figures_show_the_co_optimised_law(cooptimised):
+    figs = emulation_figures.draw(cooptimised["emulation"])
+    labels = [t.get_text() for t in figs["emulation_slider"].legends[0].get_texts()] if figs["emulation_slider"].legends else [
+        line.get_label() for line in figs["emulation_slider"].axes[0].get_lines()]
+    assert any("co-optimised" in s for s in labels), labels
+    bars = [t.get_text() for t in figs["emulation_comparison"].axes[0].get_xticklabels()]
+    assert any("trajectory" in s for s in bars), bars
+    problems = {}
+    for name, fig in figs.items():
+        found = figcheck.all_problems(fig, *fig.get_size_inches())
+        if found:
+            problems[name] = found
+        plt.close(fig)
+    assert not problems, problems

@@ -11,14 +11,16 @@ from matplotlib.figure import Figure
 from pnsa_cli.report.figures.common import Canvas, FigureDef, Style, draw_overlay, draw_single, figure_legend, key_line
 from pnsa_cli.results import StageOutput
 
-COLORS = {"emulation": "tab:blue", "programmable": "tab:red"}
-LAW_NAMES = {"emulation": "PNSA, schedule q_m(q_j)", "programmable": "PNSA, optimised law q_m(t)"}
+COLORS = {"emulation": "tab:blue", "programmable": "tab:red", "cooptimised": "tab:purple"}
+LAW_NAMES = {"emulation": "PNSA, schedule q_m(q_j)", "programmable": "PNSA, optimised law q_m(t)",
+             "cooptimised": "PNSA, law and trajectory co-optimised"}
 OPTION_NAMES = {
     "none": "no spring",
     "linear": "linear spring",
     "spool": "spool (w)",
     "emulation": "PNSA q_m(q_j)",
     "programmable": "PNSA q_m(t)",
+    "cooptimised": "PNSA q_m(t) + trajectory",
 }
 BAR_COLORS = {"none": "0.6", "linear": "0.6", "spool": "0.3", **COLORS}
 
@@ -82,7 +84,7 @@ def _slider_make(outs: Sequence[StageOutput]) -> Canvas:
 def _slider_plot(canvas: Canvas, out: StageOutput, style: Style) -> None:
     axes = canvas.axes
     sched = out.tables["schedule"].frame
-    for label in ("emulation", "programmable"):
+    for label in [x for x in LAW_NAMES if (sched.schedule == x).any()]:  # the co-optimised law where the spec asks for it
         s = sched[sched.schedule == label].sort_values("t")
         axes[0].plot(s.t, s.q_m, color=COLORS[label], ls=style.ls, label=style.label(LAW_NAMES[label]))
         axes[1].plot(s.t, s.slider_force, color=COLORS[label], ls=style.ls)
