@@ -27,10 +27,13 @@ import bench_trajectory  # noqa: E402
 
 OUT = HERE / "results" / "codesign.json"
 SPEC = baseline.ROOT / "specs" / "paper" / "schmit2012-arm.yaml"
+# the same design as the baseline wrote it: issue 14 moved velocity_limit from codesign to robot, which
+# the baseline's parser rejects, so each side reads the spec file of its own tree
+BASELINE_SPEC = baseline.TREE / "specs" / "paper" / "schmit2012-arm.yaml"
 ROUNDS = 2
 REL = 1e-6
 
-STAGE = f"""
+STAGE = """
 import importlib, json, time
 from pathlib import Path
 try:  # this tree: one module per stage and the loader in pipeline/load.py (issue 12)
@@ -40,22 +43,22 @@ except ImportError:  # the baseline (3004e53): pipeline/stages.py and cli.load_s
     from pnsa_cli.cli import load_spec
     from pnsa_cli.pipeline import stages
     codesign = stages.codesign
-spec = load_spec(Path({str(SPEC)!r}), None)
+spec = load_spec(Path(SPEC), None)
 t0 = time.perf_counter()
-out = codesign(spec, {{}}, lambda _label: (lambda done, total: None))
+out = codesign(spec, {}, lambda _label: (lambda done, total: None))
 dt = time.perf_counter() - t0
-m = {{x.name: x.value for x in out.metrics}}
-print(json.dumps({{"seconds": dt, "costs": {{k: v for k, v in m.items() if k.startswith(("cost_", "objective_"))}}}}))
+m = {x.name: x.value for x in out.metrics}
+print(json.dumps({"seconds": dt, "costs": {k: v for k, v in m.items() if k.startswith(("cost_", "objective_"))}}))
 """
 
 
 def stage() -> dict:
     old, new = [], []
     for _ in range(ROUNDS):
-        old.append(baseline.run_python(STAGE))
-        new.append(baseline.run_current(STAGE))
+        old.append(baseline.run_python(f"SPEC = {str(BASELINE_SPEC)!r}\n" + STAGE))
+        new.append(baseline.run_current(f"SPEC = {str(SPEC)!r}\n" + STAGE))
     # how much of the ratio is the BLAS threads (the new code runs its numerics on one): the baseline on one too
-    old_1 = baseline.run_python(STAGE, extra_env={"OPENBLAS_NUM_THREADS": "1"})
+    old_1 = baseline.run_python(f"SPEC = {str(BASELINE_SPEC)!r}\n" + STAGE, extra_env={"OPENBLAS_NUM_THREADS": "1"})
     o = min(old, key=lambda r: r["seconds"])
     n = min(new, key=lambda r: r["seconds"])
     table2 = {}

@@ -34,8 +34,7 @@ from pnsa_cli.trajectory.designs import spring_options
 from pnsa_cli.trajectory.hermite_traj import parameterize, time_grid
 from pnsa_cli.trajectory.initial import initial_trajectory
 from pnsa_cli.trajectory.optimize import optimize_trajectory
-from pnsa_cli.papers.schmit2012 import TABLE1_T
-from pnsa_cli.trajectory.paper_example import schmit_robot, table1_windows
+from pnsa_cli.trajectory.paper_example import TABLE1_T, schmit_robot, table1_windows  # both trees have it here
 robot = schmit_robot()
 W = table1_windows(robot)
 out = []
