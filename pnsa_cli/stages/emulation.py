@@ -39,6 +39,7 @@ from pnsa_cli.papers import braun2018
 from pnsa_cli.results import Check, Metric, StageOutput, Table
 from pnsa_cli.spec import Spec
 from pnsa_cli.stages.actuator import calibrated_params
+from pnsa_cli.stages.codesign import STAGE as CODESIGN_STAGE
 from pnsa_cli.stages.codesign import codesign_robot
 from pnsa_cli.stages.codesigned import joint_samples, spring_function, sprung_joint_names, sprung_joints
 from pnsa_cli.stages.common import Stage
@@ -666,7 +667,10 @@ STAGE = Stage(
     ),
     needs=("calibration", "codesign"),
     tables=("schedule", "nodes", "comparison"),
-    code=(
+    # what codesign_robot and the co-optimisation run is the codesign stage's code; on top of it, the PNSA's
+    code=tuple(sorted({
+        *CODESIGN_STAGE.code,
+        "pnsa_cli.stages.codesign",
         "pnsa_cli.dynamics.models",
         "pnsa_cli.dynamics.power",
         "pnsa_cli.emulation",
@@ -677,27 +681,9 @@ STAGE = Stage(
         "pnsa_cli.mechanisms.elastica",
         "pnsa_cli.mechanisms.leaf_spring",
         "pnsa_cli.papers.braun2018",
-        "pnsa_cli.papers.schmit2012",
-        "pnsa_cli.robot.ik",
-        "pnsa_cli.robot.model",
-        "pnsa_cli.robot.numeric_ik",
-        "pnsa_cli.robot.task_ik",
-        "pnsa_cli.springs.cost",
-        "pnsa_cli.springs.hermite",
-        "pnsa_cli.springs.qp",
         "pnsa_cli.stages.actuator",
-        "pnsa_cli.stages.codesign",  # codesign_robot: the robot and task as the co-design resolved them
         "pnsa_cli.stages.codesigned",
-        "pnsa_cli.stages.common",
-        "pnsa_cli.tolerances",
-        "pnsa_cli.trajectory.blas",
-        "pnsa_cli.trajectory.cost",
-        "pnsa_cli.trajectory.designs",
-        "pnsa_cli.trajectory.hermite_traj",
-        "pnsa_cli.trajectory.initial",
-        "pnsa_cli.trajectory.optimize",
-        "pnsa_cli.trajectory.sqp",
-    ),
+    })),
     requires=("actuator", "mechanism", "robot", "task", "codesign"),
     check=check,
     key_metrics=("residual_max", "total_energy_emulation", "total_energy_programmable", "total_energy_spool"),
