@@ -179,7 +179,7 @@ def _targets_html(frame: pd.DataFrame) -> str:
 def _comparison_html(frame: pd.DataFrame) -> str:
     """The emulation's options side by side: effort (11), torques, energies, slider peaks, verdict."""
     return table(frame, hide=("description", "joint", "slider_work_net", "peak_slider_power"),
-                 headers={"C11": "C (11) [N^2 m^2 s]", "objective": "C + mu E_s [N^2 m^2 s]", "mean_abs_u": "mean |u| [Nm]",
+                 headers={"C11": "C (11) [N^2 m^2 s]", "C11_robot": "C (11), every joint [N^2 m^2 s]", "objective": "C + mu E_s [N^2 m^2 s]", "mean_abs_u": "mean |u| [Nm]",
                           "peak_abs_u": "peak |u| [Nm]", "slider_energy": "slider energy [J]", "joint_energy": "joint motor energy [J]",
                           "total_energy": "total energy [J]", "peak_slider_speed": "peak slider speed [m/s]",
                           "peak_slider_force": "peak slider force [N]"})  # fmt: skip
@@ -189,7 +189,7 @@ _STAGE_TABLES = {
     # stage -> [(table, heading, renderer)]: the tables a reader wants to see, not only have listed
     "calibration": [("parameters", "Parameters the models used", table), ("targets", "Calibration targets", _targets_html)],
     "mechanism": [("datasheet", "Datasheet (after Grioli et al. 2015)", _datasheet_html)],
-    "emulation": [("comparison", "Comparison on the same trajectory (per cycle)", _comparison_html)],
+    "emulation": [("comparison", "Comparison per cycle (on the co-design's trajectory, or its own where co-optimised)", _comparison_html)],
 }
 
 

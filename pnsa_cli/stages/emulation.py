@@ -7,7 +7,8 @@ schedule q_m(q_j) that makes the PNSA deliver w (emulation/schedule.py); the sli
 power and energy along the task (emulation/energy.py); and a slider law q_m(t) optimised in time for
 the actuator effort (11) plus the slider's energy (emulation/programmable.py). The comparison puts
 them beside no spring, the best passive linear spring and the passive co-designed spring (the spool)
-on the same trajectory.
+on the same trajectory; with `co_optimise`, the slider law and the trajectory are also optimised
+together (emulation/cooptimise.py), a row on its own trajectory with the whole robot's C (11) beside it.
 """
 
 from __future__ import annotations
@@ -633,7 +634,7 @@ def _notes(f: _Facts, a: float, b: float) -> list[str]:
         lines.append(
             f"Co-optimised with the trajectory: the joint's C (11) {p.C11:.4g} -> {c.C11:.4g} N^2 m^2 s, the whole robot's "
             f"{f.robot_C11('programmable'):.4g} -> {f.robot_C11(CO_OPTION):.4g} ({_pct(f.robot_C11(CO_OPTION), f.robot_C11('programmable'))}), "
-            f"slider energy {p.slider_energy:.3g} -> {c.slider_energy:.3g} J, total {p.total_energy:.3g} -> {c.total_energy:.3g} J per cycle "
+            f"slider energy {p.slider_energy:.3g} -> {c.slider_energy:.3g} J, this joint's total {p.total_energy:.3g} -> {c.total_energy:.3g} J per cycle "
             "(the other joints' springs refitted on the new trajectory; the spool rows stay on the co-design's)."
         )  # fmt: skip
     if f.rejected is not None:

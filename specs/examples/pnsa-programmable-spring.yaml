@@ -7,8 +7,9 @@ description: >
   The co-designed nonlinear spring of Schmit & Okada's arm (Table 1 task, optimal trajectory) is
   delivered by the prototype PNSA of Braun 2018 through a reduction and a constant preload; the
   slider follows a schedule of the joint angle (a spring), then a law of time optimised for the
-  actuator effort (11). Compared with no spring, the best linear spring and the spool on the same
-  trajectory, in actuator effort and in electrical energy per cycle.
+  actuator effort (11), then that law and the arm's trajectory optimised together. Compared with no
+  spring, the best linear spring and the spool on the same trajectory, in actuator effort and in
+  electrical energy per cycle (the co-optimised row on its own trajectory, with the whole arm's C (11)).
 stages: [emulation]           # and what it needs: calibration, codesign
 actuator:                     # Braun 2018 Figs. 5-6 (specs/paper/braun2018-pnsa.yaml)
   leaf: {L0: 0.077, E: 200.0e+9, I: 11.6e-12}

@@ -151,7 +151,9 @@ def _comparison_finish(canvas: Canvas, outs: Sequence[StageOutput]) -> None:
     ax2.set(ylabel="electrical energy per cycle [J]", title="energy per cycle (stacked)")
     handles, labels = ax2.get_legend_handles_labels()
     figure_legend(canvas.fig, handles, labels, fontsize=8)
-    canvas.fig.suptitle(f"PNSA spring of joint {_joint(outs[0])} against passive springs on the same trajectory")
+    co = any((out.tables["comparison"].frame.option == "cooptimised").any() for out in outs)
+    canvas.fig.suptitle(f"PNSA spring of joint {_joint(outs[0])} against passive springs on the same trajectory"
+                        + ("\n(the last option on its own, co-optimised trajectory; this joint's share only)" if co else ""))  # fmt: skip
 
 
 def figures(outs: Sequence[StageOutput]) -> list[FigureDef]:
