@@ -179,7 +179,8 @@ def _targets_html(frame: pd.DataFrame) -> str:
 def _comparison_html(frame: pd.DataFrame) -> str:
     """The emulation's options side by side: effort (11), torques, energies, slider peaks, verdict."""
     return table(frame, hide=("description", "joint", "slider_work_net", "peak_slider_power"),
-                 headers={"C11": "C (11) [N^2 m^2 s]", "C11_robot": "C (11), every joint [N^2 m^2 s]", "objective": "C + mu E_s [N^2 m^2 s]", "mean_abs_u": "mean |u| [Nm]",
+                 headers={"C11": "C (11) [N^2 m^2 s]", "C11_robot": "C (11), every joint [N^2 m^2 s]", "objective": "C + mu E_s [N^2 m^2 s]",
+                          "mean_abs_u": "mean |u| [Nm]",
                           "peak_abs_u": "peak |u| [Nm]", "slider_energy": "slider energy [J]", "joint_energy": "joint motor energy [J]",
                           "total_energy": "total energy [J]", "peak_slider_speed": "peak slider speed [m/s]",
                           "peak_slider_force": "peak slider force [N]"})  # fmt: skip
