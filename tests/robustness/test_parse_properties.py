@@ -22,6 +22,7 @@ from hypothesis import strategies as st
 
 from pnsa_cli import spec as spec_mod
 from pnsa_cli.errors import SpecError
+from pnsa_cli.spec.messages import path_part
 from pnsa_cli.tracking import store
 from tests.robustness.conftest import MECH_SPEC
 
@@ -216,7 +217,8 @@ def test_random_overrides_are_accepted_or_rejected_with_field_paths(overrides):
     try:
         spec_mod.parse(spec_mod.apply_overrides(BASE, overrides))
     except SpecError as exc:
-        top = set(spec_mod.Spec.model_fields) | {"--set"} | {o.split("=", 1)[0].strip() for o in overrides}
+        # a key that is not printable is named as its repr, so one line stays one line (spec/messages.path_part)
+        top = set(spec_mod.Spec.model_fields) | {"--set"} | {path_part(o.split("=", 1)[0].strip()) for o in overrides}
         for path, message in exc.problems:
             assert message and "\n" not in message
             assert not path or any(path == k or path.startswith(f"{k}.") for k in top), path
