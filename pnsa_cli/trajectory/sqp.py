@@ -68,7 +68,11 @@ def active_set_qp(
     scale = max(1.0, float(np.max(np.abs(g)))) if n else 1.0
 
     def binv(v):
-        return scipy.linalg.cho_solve((R, False), v)
+        # R comes from a checked Cholesky factorisation and v from finite rows: skip scipy's finiteness scan
+        # (it runs once per working-set row and step)
+        return scipy.linalg.cho_solve((R, False), v, check_finite=False)
+
+    A_norms = np.linalg.norm(A, axis=1).clip(1e-300)  # the rows do not change within one QP
 
     x0 = binv(g)  # B^{-1} g
     d = np.zeros(n)
@@ -82,7 +86,7 @@ def active_set_qp(
             V = np.stack([cols[r] for r in W], axis=1)  # B^{-1} A_W^T
             gd = g + R.T @ (R @ d)
             Sm = A[W] @ V
-            eta = scipy.linalg.lstsq(Sm, V.T @ gd)[0]
+            eta = scipy.linalg.lstsq(Sm, V.T @ gd, check_finite=False)[0]
             p = V @ eta - (x0 + d)
         else:
             eta = np.zeros(0)
@@ -96,7 +100,7 @@ def active_set_qp(
             continue
         Ap = A @ p
         slack = A @ d + s
-        block = Ap < -TRAJ_NEWTON_QP_TOL * np.linalg.norm(p) * np.linalg.norm(A, axis=1).clip(1e-300)
+        block = Ap < -TRAJ_NEWTON_QP_TOL * np.linalg.norm(p) * A_norms
         if W:
             block[W] = False
         alpha, hit = 1.0, -1
