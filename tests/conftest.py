@@ -49,6 +49,7 @@ SLOW_FIXTURES = frozenset({
     "package_copies",  # four copies of pnsa_cli, each hashed in a fresh interpreter
     "pnsa20", "judged", "small_sweep",  # sweeps of 20, 6 and 4 points
     "arm",  # the small arm through codesign and spool
+    "cooptimised",  # the inverted pendulum's emulation with its trajectory co-optimised (~15 s)
     "paper_runs",  # tests/specs/small.yaml run four times through the CLI, three of them misses with figures
 })
 SLOW_MODULES = (

@@ -26,7 +26,7 @@ WEIGHT, BETA = 0.3, 40.0  # mu [N m s], softplus sharpness [1/W]
 
 
 @pytest.fixture(scope="module")
-def arm():
+def arm_pnsa():
     p = arm_problem(seed=7, n_t=20, n_gauss=4, scale=0.02)
     lo, hi = p.robot.q_lower.copy(), p.robot.q_upper.copy()
     cost = TrajectoryCost(p.robot, p.grid, spring_options("nonlinear", lo, hi, 4, 0.2, sprung=(True, False, True)))
@@ -42,8 +42,8 @@ def _J(cost, p, law, tr, pnsa, X, delta):
     return robot_programmable_cost(cost, X, E, law, delta, pnsa, tr, SLIDER, WEIGHT, BETA)
 
 
-def test_gradient_agrees_with_central_differences_in_x_and_in_delta(arm):
-    p, cost, tr, law, _, _ = arm
+def test_gradient_agrees_with_central_differences_in_x_and_in_delta(arm_pnsa):
+    p, cost, tr, law, _, _ = arm_pnsa
     pnsa = MinimalPNSA(k_0=-2.0, k_1=30.0, k_3=-5.0)
     rng = np.random.default_rng(3)
     delta = 0.05 * rng.standard_normal(2 * N_DELTA)
@@ -64,8 +64,8 @@ def test_gradient_agrees_with_central_differences_in_x_and_in_delta(arm):
         assert c.grad_delta[k] == pytest.approx(fd, rel=1e-5, abs=1e-7 * abs(c.value))
 
 
-def test_a_pnsa_that_exerts_nothing_leaves_the_codesign_cost_and_gradient(arm):
-    p, cost, tr, law, _, _ = arm
+def test_a_pnsa_that_exerts_nothing_leaves_the_codesign_cost_and_gradient(arm_pnsa):
+    p, cost, tr, law, _, _ = arm_pnsa
     nothing = MinimalPNSA(k_0=0.0, k_1=0.0, k_3=0.0)  # f_a = 0, F_m = 0: the shoulder is unsprung
     c = robot_programmable_cost(cost, p.X, E, law, np.zeros(2 * N_DELTA), nothing, tr, SLIDER, 0.0, BETA)
     ref = cost.evaluate(p.X, gradient=True)
@@ -75,15 +75,15 @@ def test_a_pnsa_that_exerts_nothing_leaves_the_codesign_cost_and_gradient(arm):
     assert c.C11_joint == pytest.approx(0.5 * float(p.grid.weights @ ref.u0[:, E] ** 2), rel=1e-13)
 
 
-def test_a_passive_spring_on_the_emulated_joint_is_refused(arm):
-    p, _, tr, law, lo, hi = arm
+def test_a_passive_spring_on_the_emulated_joint_is_refused(arm_pnsa):
+    p, _, tr, law, lo, hi = arm_pnsa
     sprung_everywhere = TrajectoryCost(p.robot, p.grid, spring_options("nonlinear", lo, hi, 4, 0.2))
     with pytest.raises(ValueError, match="joint 2 carries a passive spring"):
         robot_programmable_cost(sprung_everywhere, p.X, E, law, np.zeros(2 * N_DELTA), MinimalPNSA(), tr, SLIDER, WEIGHT, BETA)
 
 
-def test_co_optimisation_descends_within_every_bound(arm):
-    p, cost, tr, law, lo, hi = arm
+def test_co_optimisation_descends_within_every_bound(arm_pnsa):
+    p, cost, tr, law, lo, hi = arm_pnsa
     pnsa = MinimalPNSA(k_0=-2.0, k_1=30.0, k_3=-5.0)
     A, b = trajectory_constraints(p.par, lo, hi, np.full(3, 2.0))
     q_e = cost.evaluate(p.X0, gradient=False).q[:, E]
