@@ -35,6 +35,14 @@ from tests.robustness.conftest import (
 # Reproduce a failure with PNSA_KILL_SEED=<seed printed in the assertion message>.
 SEED = int(os.environ.get("PNSA_KILL_SEED", random.SystemRandom().randrange(2**32)))
 
+# How an interrupted run may end: exit 130 (main() prints "interrupted" and exits 130), or killed by SIGINT,
+# which a shell reports as 130 too (128 + 2). The second was seen about once in ten signalled runs: the process
+# printed "interrupted" (main() had caught the KeyboardInterrupt) and then ended by SIGINT, with no traceback.
+# CPython does that after any exit once a KeyboardInterrupt has left code run through PyRun_String (pythonrun.c
+# sets _Py_UnhandledKeyboardInterrupt, Py_RunMain checks it last); that is our explanation, not a confirmed one
+# (a signal during the imports of pinocchio, matplotlib and scipy alone did not reproduce it).
+INTERRUPTED = (130, -signal.SIGINT)
+
 
 def _wait_for_run_folder(out, proc, timeout=60.0) -> bool:
     """Until the child has reserved its (temporary) run folder, i.e. it is inside run_spec."""
@@ -75,7 +83,7 @@ def test_signal_inside_a_stage(tmp_path, sig):
                 in listing.out_lines)
     else:
         # SIGINT is Ctrl-C; main() turns SIGTERM into the same KeyboardInterrupt: exit 130, "interrupted"
-        assert r.code == 130, (r.code, r.stderr)
+        assert r.code in INTERRUPTED, (r.code, r.stderr)
         assert r.err_lines[-1] == "interrupted", r.stderr
         (run,) = _published(out)
         man = store.read_json(run / "manifest.json")
@@ -109,7 +117,7 @@ def test_signals_at_random_points_then_resume(tmp_path, example_run):
         r = finish(proc)
         log.append((sig.name, round(delay, 2), r.code))
         where = f"seed {SEED}, (signal, delay s, exit code) so far {log}"
-        assert r.code in (0, 130, -sig), (where, r.stderr)
+        assert r.code in (0, -sig, *INTERRUPTED), (where, r.stderr)
         assert "internal error" not in r.stderr, (where, r.stderr)
         assert runs_folder_problems(out) == [], where
         assert cache_problems(out / ".cache") == [], where
