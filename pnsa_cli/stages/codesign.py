@@ -201,6 +201,14 @@ def _waypoint_joints(spec: Spec, robot: Any) -> tuple[np.ndarray, list[str], lis
     return np.array(rows).reshape(len(task.waypoints), robot.n), rules, problems
 
 
+def stop_windows(spec: Spec, q_bar) -> list:
+    """The task's waypoints as the trajectory's stop windows (Schmit & Okada Sec. 4.4, Table 1) at their joint
+    values q_bar (W, n): what the co-design, its feasibility check and the emulation's co-optimisation hold."""
+    from pnsa_cli.trajectory.hermite_traj import StopWindow
+
+    return [StopWindow(w.t[0], w.t[1], q, w.name, rest=w.stop) for w, q in zip(spec.task.waypoints, q_bar, strict=True)]
+
+
 def codesign_robot(spec: Spec) -> RobotSetup:
     """The resolved robot and task of a valid spec (validation has reported any problem already)."""
     setup, problems = robot_setup(spec)
@@ -213,12 +221,11 @@ def codesign_robot(spec: Spec) -> RobotSetup:
 def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     """Table 2 designs (none, linear, nonlinear x initial, optimal), the lambda sweep (Fig. 6), Fig. 7."""
     from pnsa_cli.trajectory import designs
-    from pnsa_cli.trajectory.hermite_traj import StopWindow
 
     cd, task = spec.codesign, spec.task
     rs = codesign_robot(spec)
     robot, q_bar, q_min, q_max, v_max = rs.robot, rs.q_bar, rs.q_min, rs.q_max, rs.v_max
-    windows = [StopWindow(t1=w.t[0], t2=w.t[1], q_bar=q_bar[i], name=w.name, rest=w.stop) for i, w in enumerate(task.waypoints)]
+    windows = stop_windows(spec, q_bar)
     comp = designs.compare_designs(
         robot, windows, task.period, q_min, q_max, n_t=cd.time_intervals, n_spring=cd.spring_intervals,
         lam_nonlinear=cd.lambda_nonlinear, n_gauss=cd.gauss_points, maxiter=cd.max_iterations, ftol=cd.tolerance,
@@ -702,10 +709,10 @@ def check(spec: Spec) -> list[tuple[str, str]]:
     rs, problems = robot_setup(spec)
     if problems or window_edges_off_grid(spec):
         return problems
-    from pnsa_cli.trajectory.hermite_traj import StopWindow, parameterize, time_grid
+    from pnsa_cli.trajectory.hermite_traj import parameterize, time_grid
 
     cd = spec.codesign
-    windows = [StopWindow(w.t[0], w.t[1], q, w.name, rest=w.stop) for w, q in zip(spec.task.waypoints, rs.q_bar, strict=True)]
+    windows = stop_windows(spec, rs.q_bar)
     try:
         parameterize(rs.robot.n, time_grid(spec.task.period, cd.time_intervals, cd.gauss_points), windows, spec.task.periodic)
     except ValueError as exc:

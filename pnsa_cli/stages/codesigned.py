@@ -30,6 +30,13 @@ def spring_nodes(codesign_output: StageOutput, design: str, trajectory: str, joi
     return y, float(prof.q.min()), float(prof.q.max()), y.size // 2 - 1
 
 
+def trajectory_nodes(codesign_output: StageOutput, design: str, trajectory: str) -> np.ndarray:
+    """X (32) of one design's trajectory, joint-major as the trajectory cost takes it, from the nodes table."""
+    nodes = codesign_output.tables["nodes"].frame
+    sel = nodes[(nodes.design == design) & (nodes.trajectory == trajectory) & (nodes.vector == "X")]
+    return sel.sort_values(["joint", "index"])["value"].to_numpy(float)
+
+
 def spring_function(codesign_output: StageOutput, design: str, trajectory: str, joint: int,
                     derivative: int = 0) -> Callable[[np.ndarray], np.ndarray]:
     """w_i(q) [Nm] (derivative 0) or dw_i/dq [Nm/rad] (1) of one co-designed spring, from its nodes (24)."""

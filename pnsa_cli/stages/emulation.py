@@ -41,13 +41,13 @@ from pnsa_cli.results import Check, Metric, StageOutput, Table
 from pnsa_cli.spec import Spec
 from pnsa_cli.stages.actuator import calibrated_params
 from pnsa_cli.stages.codesign import STAGE as CODESIGN_STAGE
-from pnsa_cli.stages.codesign import codesign_robot
-from pnsa_cli.stages.codesigned import joint_samples, spring_function, sprung_joint_names, sprung_joints
+from pnsa_cli.stages.codesign import codesign_robot, stop_windows
+from pnsa_cli.stages.codesigned import joint_samples, spring_function, sprung_joint_names, sprung_joints, trajectory_nodes
 from pnsa_cli.stages.common import Stage
 from pnsa_cli.tolerances import EMU_EXACT_CHECK_POINTS, EMU_EXACT_CHECK_RTOL, EMU_LIMIT_RTOL, EMU_MAP_MARGIN
 from pnsa_cli.trajectory.cost import TrajectoryCost
 from pnsa_cli.trajectory.designs import spring_options
-from pnsa_cli.trajectory.hermite_traj import StopWindow, parameterize, time_grid
+from pnsa_cli.trajectory.hermite_traj import parameterize, time_grid
 from pnsa_cli.trajectory.optimize import range_constraints, trajectory_constraints
 
 OPTIONS = ("none", "linear", "spool", "emulation", "programmable")
@@ -224,16 +224,14 @@ def _cooptimise(spec: Spec, s: _Setup, schedule: SpringSchedule, spline: TorqueM
     em, cd, task = spec.emulation, spec.codesign, spec.task
     rs = codesign_robot(spec)
     robot, e, tr = rs.robot, s.joint - 1, s.transmission
-    windows = [StopWindow(t1=w.t[0], t2=w.t[1], q_bar=rs.q_bar[i], name=w.name, rest=w.stop) for i, w in enumerate(task.waypoints)]
+    windows = stop_windows(spec, rs.q_bar)
     grid = time_grid(task.period, cd.time_intervals, cd.gauss_points)
     par = parameterize(robot.n, grid, windows, periodic=task.periodic)
     others = rs.sprung.copy()
     others[e] = False
     springs = spring_options(em.design, rs.q_min, rs.q_max, cd.spring_intervals, cd.lambda_nonlinear, sprung=others) if others.any() else None
     cost = TrajectoryCost(robot, grid, springs)
-    nodes = codesign_output.tables["nodes"].frame
-    sel = nodes[(nodes.design == em.design) & (nodes.trajectory == em.trajectory) & (nodes.vector == "X")]
-    X0 = sel.sort_values(["joint", "index"])["value"].to_numpy(float)
+    X0 = trajectory_nodes(codesign_output, em.design, em.trajectory)
     # q_m^s(t): the fixed-spring schedule along the co-design's trajectory, a fixed function of time
     r0 = cost.evaluate(X0, gradient=False)
     law_q_m = SliderLaw(schedule.q_m_at(r0.q[:, e]), schedule.slope_at(r0.q[:, e]) * r0.qd[:, e], opt.n_intervals, opt.t0, opt.period)

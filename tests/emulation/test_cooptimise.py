@@ -96,7 +96,9 @@ def test_co_optimisation_descends_within_every_bound(arm_pnsa):
     res = co_optimise(cost, p.par, p.X0, A, b, E, law, np.zeros(2 * N_DELTA), pnsa, tr, SLIDER, WEIGHT, BETA,
                       max_speed=0.05, maxiter=200, ftol=1e-9)  # fmt: skip
     assert res.start_value == pytest.approx(start.value, rel=1e-13)
-    assert res.final_value < 0.9 * res.start_value  # the initial trajectory is far from the optimum
+    # from the initial trajectory: the co-design alone halves the arm's C (11) from there (Table 2, nonlinear
+    # springs: 7.75 initial -> 3.87 optimal), so a working descent must gain far more than 10 %
+    assert res.final_value < 0.9 * res.start_value
     assert res.violation <= 1e-8
     z = p.par.z_of(res.X)
     assert np.all(A @ z + b >= -1e-8)

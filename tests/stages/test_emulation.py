@@ -198,8 +198,9 @@ def test_co_optimising_the_trajectory_adds_a_row_no_worse_for_the_robot(cooptimi
     np.testing.assert_allclose(rows.C11_robot, rows.C11, rtol=1e-12)
     for name in ("cooptimised_not_worse", "cooptimise_converged"):
         assert check(cooptimised, "emulation", name).status == "pass", name
-    J = rows.C11_robot + 0.0 * rows.slider_energy  # no slider-energy weight in this spec
-    assert J["cooptimised"] <= J["programmable"]
+    # no slider-energy weight in this spec: the objective is the robot's C (11)
+    assert rows.loc["cooptimised", "C11_robot"] <= rows.loc["programmable", "C11_robot"]
+    assert rows.loc["cooptimised", "objective"] == pytest.approx(rows.loc["cooptimised", "C11"], rel=1e-15)
     assert rows.loc["cooptimised", "verdict"] == "pass"
     # its law is stored along its own trajectory, which differs from the co-design's and keeps the task's windows
     co, prog = _law(cooptimised, "cooptimised"), _law(cooptimised, "programmable")
