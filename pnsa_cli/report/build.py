@@ -177,8 +177,10 @@ def _targets_html(frame: pd.DataFrame) -> str:
 
 
 def _comparison_html(frame: pd.DataFrame) -> str:
-    """The emulation's options side by side: effort (11), torques, energies, slider peaks, verdict."""
-    return table(frame, hide=("description", "joint", "slider_work_net", "peak_slider_power"),
+    """The emulation's options side by side: effort (11), torques, energies, slider peaks, verdict. Left out of the
+    page (kept in the table): the trajectory column (the heading says which row has its own) and the joint motor's
+    energy (total minus slider), so that the verdict stays in view at 1280 px."""
+    return table(frame, hide=("description", "joint", "trajectory", "joint_energy", "slider_work_net", "peak_slider_power"),
                  headers={"C11": "C (11) [N^2 m^2 s]", "C11_robot": "C (11), every joint [N^2 m^2 s]", "objective": "C + mu E_s [N^2 m^2 s]",
                           "mean_abs_u": "mean |u| [Nm]",
                           "peak_abs_u": "peak |u| [Nm]", "slider_energy": "slider energy [J]", "joint_energy": "joint motor energy [J]",
