@@ -55,11 +55,11 @@ _UNITS = {
 class RneaDerivatives:
     """u0 (12) and its partial derivatives on a grid of S samples of an n-joint robot.
 
-    u0 : (S, n) [N m]; du0_dq : (S, n, n) [N m/rad], du0_dq[s, i, j] = d u0_i / d q_j;
+    u0 : (S, n) [N m] (None when not asked for); du0_dq : (S, n, n) [N m/rad], du0_dq[s, i, j] = d u0_i / d q_j;
     du0_dqd : (S, n, n) [N m s/rad]; du0_dqdd : (S, n, n) = mass matrix A(q) [kg m^2], symmetric.
     """
 
-    u0: np.ndarray
+    u0: np.ndarray | None
     du0_dq: np.ndarray
     du0_dqd: np.ndarray
     du0_dqdd: np.ndarray
@@ -286,24 +286,31 @@ class Robot:
             u0[s] = rnea(model, data, q[s], qd[s], qdd[s])
         return u0
 
-    def inverse_dynamics_derivatives(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> RneaDerivatives:
-        """u0 (12) and its exact partial derivatives w.r.t. q, qd, qdd at each sample (see RneaDerivatives)."""
+    def inverse_dynamics_derivatives(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, torque: bool = True) -> RneaDerivatives:
+        """u0 (12) and its exact partial derivatives w.r.t. q, qd, qdd at each sample (see RneaDerivatives).
+
+        torque=False leaves u0 out (None): copying Pinocchio's tau out of its data costs about a third of a
+        derivative call, and the Hessian's finite differences need only the derivatives."""
         q, qd, qdd = (_as_grid(a, self.n, nm) for a, nm in ((q, "q"), (qd, "qd"), (qdd, "qdd")))
         if not (q.shape == qd.shape == qdd.shape):
             raise ValueError("q, qd, qdd must have the same shape")
         S, n = q.shape
-        u0 = np.empty((S, n))
-        dq = np.empty((S, n, n))
-        dv = np.empty((S, n, n))
-        da = np.empty((S, n, n))
         model, data, derivatives = self.model, self.data, pin.computeRNEADerivatives  # locals: the loop is per sample
-        for s in range(S):
-            dq[s], dv[s], da[s] = derivatives(model, data, q[s], qd[s], qdd[s])
-            u0[s] = data.tau
+        # the three matrices Pinocchio returns are views of its data, overwritten by the next call: copy each
+        P = np.empty((S, 3, n, n))
+        if torque:
+            u0 = np.empty((S, n))
+            for s in range(S):
+                P[s] = derivatives(model, data, q[s], qd[s], qdd[s])
+                u0[s] = data.tau
+        else:
+            u0 = None
+            for s, (x, y, z) in enumerate(zip(q, qd, qdd, strict=True)):
+                P[s] = derivatives(model, data, x, y, z)
         # Pinocchio fills only the upper triangle of the mass matrix: mirror it
-        upper = np.triu(np.ones((n, n), dtype=bool))
-        da = np.where(upper, da, np.transpose(da, (0, 2, 1)))
-        return RneaDerivatives(u0=u0, du0_dq=dq, du0_dqd=dv, du0_dqdd=da)
+        da = P[:, 2]
+        da = np.where(np.triu(np.ones((n, n), dtype=bool)), da, np.transpose(da, (0, 2, 1)))
+        return RneaDerivatives(u0=u0, du0_dq=P[:, 0], du0_dqd=P[:, 1], du0_dqdd=da)
 
     def torque_regressor(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """Joint-torque regressor (S, n, 10 n_bodies): u0[s] = Y[s] @ pi (see dynamic_parameters)."""

@@ -37,9 +37,14 @@ from pnsa_cli.trajectory.hermite_traj import TimeGrid, evaluate
 def rnea_lagrangian_hessian(robot: Robot, q, qd, qdd, lam: np.ndarray, d=None, h: float = TRAJ_HESSIAN_FD_STEP) -> np.ndarray:
     """Per-sample Hessian of λ^T u0(q, qd, qdd) (12) over ξ = (q, qd, qdd) with λ (S, n) held fixed: (S, 3n, 3n).
 
-    Forward differences in q and qd of the exact gradient [∂u0/∂q^T λ, ∂u0/∂qd^T λ, A(q) λ] (RNEA derivatives);
-    u0 is linear in qdd, so the (qdd, qdd) block is zero and the (qdd, q) block is the transpose of (q, qdd).
-    Steps h max(1, |ξ|) [rad, rad/s]; d: the RNEA derivatives at (q, qd, qdd) if already computed.
+    u0 = A(q) qdd + c(q, qd) + g(q) with c quadratic in qd (Lagrange's equations of the kinetic energy
+    ½ qd^T A(q) qd, which is what the RNEA computes): the (qdd, qdd) and (qd, qdd) blocks are zero, and the
+    (qd, qd) block is, with Christoffel symbols Γ_ijk = ½ (∂_k A_ij + ∂_j A_ik - ∂_i A_jk),
+        ∂²(λ^T c)/∂qd_j ∂qd_k = Σ_i λ_i (∂_k A_ij + ∂_j A_ik - ∂_i A_jk).
+    Everything that is left depends on q: forward differences in q alone of the exact gradient
+    [∂u0/∂q^T λ, ∂u0/∂qd^T λ, A(q) λ] (RNEA derivatives) give the (q, ·) rows, and those of A(q) give ∂A/∂q_k
+    for the (qd, qd) block: n derivative calls per Hessian.  Steps h max(1, |q|) [rad]; d: the RNEA
+    derivatives at (q, qd, qdd) if already computed.
     """
     q, qd, qdd, lam = (np.asarray(a, float) for a in (q, qd, qdd, lam))
     S, n = q.shape
@@ -50,20 +55,24 @@ def rnea_lagrangian_hessian(robot: Robot, q, qd, qdd, lam: np.ndarray, d=None, h
             axis=1,
         )
 
-    g0 = grad(robot.inverse_dynamics_derivatives(q, qd, qdd) if d is None else d)
+    if d is None:
+        d = robot.inverse_dynamics_derivatives(q, qd, qdd, torque=False)
+    g0 = grad(d)
     H = np.zeros((S, 3 * n, 3 * n))
-    for row, base in ((0, q), (n, qd)):
-        for j in range(n):
-            step = h * np.maximum(1.0, np.abs(base[:, j]))
-            pert = base.copy()
-            pert[:, j] += step
-            step = pert[:, j] - base[:, j]  # the step actually taken in floating point
-            dd = robot.inverse_dynamics_derivatives(pert, qd, qdd) if row == 0 else robot.inverse_dynamics_derivatives(q, pert, qdd)
-            H[:, row + j, :] = (grad(dd) - g0) / step[:, None]
-    top = H[:, : 2 * n, : 2 * n]
-    H[:, : 2 * n, : 2 * n] = 0.5 * (top + np.transpose(top, (0, 2, 1)))
-    H[:, 2 * n :, : 2 * n] = np.transpose(H[:, : 2 * n, 2 * n :], (0, 2, 1))
-    H[:, 2 * n :, 2 * n :] = 0.0
+    dA = np.empty((S, n, n, n))  # dA[s, k] = ∂A/∂q_k
+    for k in range(n):
+        step = h * np.maximum(1.0, np.abs(q[:, k]))
+        pert = q.copy()
+        pert[:, k] += step
+        step = pert[:, k] - q[:, k]  # the step actually taken in floating point
+        dd = robot.inverse_dynamics_derivatives(pert, qd, qdd, torque=False)
+        H[:, k, :] = (grad(dd) - g0) / step[:, None]
+        dA[:, k] = (dd.du0_dqdd - d.du0_dqdd) / step[:, None, None]
+    qq = H[:, :n, :n]
+    H[:, :n, :n] = 0.5 * (qq + np.transpose(qq, (0, 2, 1)))
+    H[:, n:, :n] = np.transpose(H[:, :n, n:], (0, 2, 1))
+    first = np.einsum("si,skij->sjk", lam, dA)  # Σ_i λ_i ∂_k A_ij
+    H[:, n : 2 * n, n : 2 * n] = first + np.transpose(first, (0, 2, 1)) - np.einsum("si,sijk->sjk", lam, dA)
     return H
 
 

@@ -80,9 +80,10 @@ def active_set_qp(
     cols: dict[int, np.ndarray] = {}
     for _ in range(TRAJ_NEWTON_QP_MAX_CHANGES):
         if W:
-            for r in W:
-                if r not in cols:
-                    cols[r] = binv(A[r])
+            new = [r for r in W if r not in cols]
+            if new:  # one solve for all the rows new to the working set (a warm start brings many at once)
+                for r, col in zip(new, binv(A[new].T).T, strict=True):
+                    cols[r] = col
             V = np.stack([cols[r] for r in W], axis=1)  # B^{-1} A_W^T
             gd = g + R.T @ (R @ d)
             Sm = A[W] @ V

@@ -116,6 +116,12 @@ def test_rnea_derivatives_match_central_differences(robot):
             assert D[:, :, j] == pytest.approx(fd, rel=1e-6, abs=1e-7)
     # the qdd derivative is the symmetric mass matrix A(q) of (1)
     assert np.allclose(d.du0_dqdd, np.transpose(d.du0_dqdd, (0, 2, 1)))
+    # without the torque: the same derivatives (every sample its own copy, not a view of Pinocchio's data)
+    bare = robot.inverse_dynamics_derivatives(q, v, a, torque=False)
+    assert bare.u0 is None
+    for got, want in ((bare.du0_dq, d.du0_dq), (bare.du0_dqd, d.du0_dqd), (bare.du0_dqdd, d.du0_dqdd)):
+        np.testing.assert_array_equal(got, want)
+    assert np.abs(d.du0_dq[0] - d.du0_dq[1]).max() > 1e-3
     assert np.all(np.linalg.eigvalsh(d.du0_dqdd) > 0)
 
 

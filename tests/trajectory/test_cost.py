@@ -122,3 +122,44 @@ def test_linear_design_is_affine_and_is_the_large_lambda_limit(setup):
     assert big.C11 == pytest.approx(lin.C11, rel=1e-3)
     # the affine fit is admissible for the penalised problem with zero penalty, so min C(lambda) <= C(affine)
     assert big.C <= lin.C11 + 1e-9
+
+
+_ROBOTS = {
+    "arm": "specs/robots/schmit2012-arm.urdf",  # 3 revolute
+    "panda": "specs/robots/panda.urdf",  # 7 revolute, unaligned axes
+    "mixed4": "tests/robot/data/mixed4.urdf",  # revolute, prismatic and continuous joints
+}
+
+
+@pytest.mark.parametrize("name", sorted(_ROBOTS))
+def test_rnea_lagrangian_hessian_matches_second_differences_of_rnea(name):
+    """The per-sample Hessian of λ^T u0 (its (qd, qd) block from Christoffel symbols of ∂A/∂q) against
+    central second differences of λ^T pin.rnea itself, over (q, qd, qdd) together."""
+    from pathlib import Path
+
+    from pnsa_cli.robot.model import Robot
+    from pnsa_cli.trajectory.cost import rnea_lagrangian_hessian
+
+    robot = Robot.from_urdf_file(Path(__file__).resolve().parents[2] / _ROBOTS[name])
+    n, S = robot.n, 3
+    rng = np.random.default_rng(5)
+    q = rng.uniform(-1, 1, (S, n))
+    qd, qdd, lam = rng.uniform(-2, 2, (3, S, n))
+    H = rnea_lagrangian_hessian(robot, q, qd, qdd, lam)
+    h, N = 1e-4, 3 * n
+    for s in range(S):
+        x0 = np.concatenate([q[s], qd[s], qdd[s]])
+
+        def f(x, s=s):
+            return lam[s] @ robot.inverse_dynamics(x[None, :n], x[None, n : 2 * n], x[None, 2 * n :])[0]
+
+        ref = np.empty((N, N))
+        E = np.eye(N) * h
+        for i in range(N):
+            for j in range(i, N):
+                ref[i, j] = ref[j, i] = (f(x0 + E[i] + E[j]) - f(x0 + E[i] - E[j]) - f(x0 - E[i] + E[j]) + f(x0 - E[i] - E[j])) / (4 * h * h)
+        scale = np.abs(ref).max()
+        # measured 2e-8 to 9e-8 (forward differences in q, step 1e-7; the second differences' own error)
+        assert np.abs(H[s] - ref).max() < 1e-5 * scale, (name, s, np.abs(H[s] - ref).max() / scale)
+        # the (qd, qd) block is not zero: the Christoffel term is exercised
+        assert np.abs(ref[n : 2 * n, n : 2 * n]).max() > 1e-2 * scale
