@@ -123,7 +123,12 @@ def sweep(
     metric: Annotated[
         list[str] | None, typer.Option("--metric", help="Plot these metrics (repeatable; default: the stages' key metrics and those --best/--where name)")
     ] = None,
-    figures: Annotated[bool, typer.Option("--figures", help="Also draw every point's stage figures (default: numerics only)")] = False,
+    figures: Annotated[bool, typer.Option("--figures", help="Also draw every point's stage figures into its run folder (implies --runs)")] = False,
+    point_runs: Annotated[
+        bool,
+        typer.Option("--runs", help="Keep every point as a tracked run (folder, report, cache entries: pnsa show / diff / report "
+                     "a point); default: a point keeps only its row of the sweep table, and the --best design is run"),
+    ] = False,
     sweep_figures: Annotated[bool, typer.Option("--sweep-figures/--no-sweep-figures", help="Plot the metrics against the swept values")] = True,
     dry_run: Annotated[bool, typer.Option("--dry-run", help="Validate and list the points, run nothing")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar")] = False,
@@ -131,7 +136,8 @@ def sweep(
         str, typer.Option(hidden=True, help="The stage list the points run, as module:attribute (stage doubles in tests)")
     ] = "pnsa_cli.pipeline.graph:STAGES",
 ) -> None:
-    """Run a spec over a grid of values: each point a tracked run; a sweep folder with table, figures, selection."""
+    """Run a spec over a grid of values: a sweep folder with one row per point, figures and the selection (--best
+    runs the chosen design as a tracked run); --runs keeps every point as a tracked run."""
     from rich.table import Table as RichTable
 
     from pnsa_cli.pipeline import graph
@@ -162,11 +168,12 @@ def sweep(
     try:
         with executor:
             result = _run_with_progress(
-                run_sweep, prepared, out, executor, cache, force, sweep_figures, None if quiet else err_console, figures
+                run_sweep, prepared, out, executor, cache, force, sweep_figures, None if quiet else err_console, figures,
+                point_runs,
             )
     except KeyboardInterrupt:
         err_console.print(
-            "sweep interrupted: the same command resumes it (completed points come from the cache)", markup=False
+            "sweep interrupted: the same command resumes it (the points that finished are reused)", markup=False
         )
         raise
     c = result.counts
@@ -179,7 +186,8 @@ def sweep(
             cache_text = ("reused" if values["reused"] else "hit" if values["cached"] else "miss") if complete else ""
             table.add_row(
                 *(Text(t) for t in (str(values["point"]), *(_fmt(values[k]) for k in paths), str(values["status"]),
-                                    str(values["verdict"] or "—"), cache_text, str(values["run_id"] if complete else values["error"]))),
+                                    str(values["verdict"] or "—"), cache_text,
+                                    str((values["run_id"] or "—") if complete else values["error"]))),
             )
         out_console.print(table)
     else:
@@ -208,7 +216,7 @@ def sweep(
             swept = ", ".join(f"{k}={_fmt(s.row[k])}" for k in paths)
             out_console.print(
                 f"best {s.column}={s.objective.goal}{constraint_text} {s.among()}: point {s.point} ({swept})"
-                f" {s.column}={s.value:.6g}, verdict {s.row.get('verdict') or '—'}, run {s.run_id}"
+                f" {s.column}={s.value:.6g}, verdict {s.row.get('verdict') or '—'}, run {s.run_id or f'none ({s.run_error})'}"
                 + (f" ({s.feasible} of {s.candidates} meet the constraints)" if s.constraints else ""),
                 markup=False,
             )
@@ -253,14 +261,14 @@ def list_sweeps(out: Annotated[Path, typer.Option("--out", help="Runs folder")] 
 
 
 
-def _run_with_progress(run_sweep, prepared, out, executor, cache, force, figures, console, point_figures):
+def _run_with_progress(run_sweep, prepared, out, executor, cache, force, figures, console, point_figures, point_runs):
     """run_sweep under rich bars: points finished of total (done / failed / cached / reused, elapsed,
     ETA), then the sweep's figures as they are drawn. A bar that stops early says why."""
     def started(kind, sweep_dir, sid) -> None:
         if kind in ("resumed", "reused"):  # "unchanged" is said once it is done, on stdout
             err_console.print(f"sweep {sid}: {'resuming' if kind == 'resumed' else 'taking up its finished folder'} in {sweep_dir}", markup=False)
 
-    kwargs = {"cache_dir": cache, "force": force, "figures": figures, "point_figures": point_figures}
+    kwargs = {"cache_dir": cache, "force": force, "figures": figures, "point_figures": point_figures, "point_runs": point_runs}
     if console is None:
         return run_sweep(prepared, out, executor, **kwargs)
     from rich.progress import (

@@ -284,6 +284,86 @@ def run_spec(
     return summary
 
 
+@dataclass
+class Evaluation:
+    """A spec's stages computed in memory (`evaluate_spec`): what a sweep point's row needs, nothing stored.
+
+    keys        -- stage -> cache key (the same keys a run of this spec would have)
+    stage_cache -- stage -> "hit" | "miss" for the stages that completed
+    metrics     -- (stage, metric, value, unit); checks -- (stage, check, status, message)
+    stage_seconds -- stage -> seconds in the stage function (or reading its cache entry)
+    current     -- the stage running (after a failure: the stage that failed), None once all completed
+    """
+
+    keys: dict[str, str] = field(default_factory=dict)
+    stage_cache: dict[str, str] = field(default_factory=dict)
+    metrics: list[tuple[str, str, float, str]] = field(default_factory=list)
+    checks: list[tuple[str, str, str, str]] = field(default_factory=list)
+    stage_seconds: dict[str, float] = field(default_factory=dict)
+    current: str | None = None
+
+    def verdict(self) -> dict[str, Any] | None:
+        """The design's verdict over the checks of the stages that completed; None without any check."""
+        if not self.checks:
+            return None
+        by_stage: dict[str, list[dict[str, Any]]] = {}
+        for stage, name, status, _ in self.checks:
+            by_stage.setdefault(stage, []).append({"name": name, "status": status})
+        return verdict(by_stage)
+
+
+def _no_progress(_description: str) -> Callable[[int, int], None]:
+    return lambda done, total: None
+
+
+def evaluate_spec(
+    spec: Spec,
+    *,
+    stages: graph.Registry = graph.STAGES,
+    cache_dir: Path | None = None,
+    force: bool = False,
+    record: Evaluation | None = None,
+) -> Evaluation:
+    """Every stage the spec asks for, computed in memory: no run folder and nothing written to the cache.
+
+    This is a sweep point that keeps only its row of the sweep table (`pnsa sweep` without --runs): its
+    metrics, checks and verdict, with the stage keys a run would have. A stage whose entry is already in
+    the cache (cache_dir, from an earlier run or a sweep with --runs) is read from there instead, unless
+    force. An upstream stage's output is held only until the stages that need it have run.
+    Raises what a stage raises; `record`, filled as the stages complete, then says how far it got.
+    """
+    ev = record if record is not None else Evaluation()
+    cache = store.Cache(cache_dir) if cache_dir is not None and cache_dir.is_dir() else None
+    selected = graph.select(spec, stages)
+    last_use = {n: i for i, s in enumerate(selected) for n in s.needs}
+    outputs: dict[str, StageOutput] = {}
+    for i, stage in enumerate(selected):
+        ev.current = stage.name
+        key = graph.cache_key(graph.key_inputs(stage, spec, ev.keys))
+        ev.keys[stage.name] = key
+        t0 = time.perf_counter()
+        hit = cache is not None and not force and cache.has(stage.name, key)
+        if hit and stage.name not in last_use:
+            metrics, checks = cache.load_judgement(stage.name, key)
+        else:
+            if hit:
+                output, _ = cache.load(stage.name, key)
+            else:
+                output = stage.run(spec, {n: outputs[n] for n in stage.needs}, _no_progress)
+                _check_tables(stage, output)
+            metrics, checks = output.metrics, output.checks
+            if stage.name in last_use:
+                outputs[stage.name] = output
+        ev.stage_seconds[stage.name] = time.perf_counter() - t0
+        ev.stage_cache[stage.name] = "hit" if hit else "miss"
+        ev.metrics.extend((stage.name, m.name, float(m.value), m.unit) for m in metrics)
+        ev.checks.extend((stage.name, c.name, c.status, c.message) for c in checks)
+        for n in [n for n, last in last_use.items() if last == i]:
+            outputs.pop(n, None)  # no later stage needs it
+    ev.current = None
+    return ev
+
+
 def _publish_failed(tmp: Path, out: Path, run_id: str, manifest: dict[str, Any], exc: BaseException, current: str | None,
                     started, t_run: float) -> None:
     """Record the error in the manifest and publish the run folder with status failed (best effort)."""

@@ -3,7 +3,8 @@
 Built from what the sweep folder holds (sweep.json, sweep.parquet, selection.json, figures/*.png),
 through the store, so it can be rebuilt at any time (`pnsa rm` of a point rebuilds it). The page is
 self-contained: styles inline, figures embedded as base64 PNG, no request leaves the file; the only
-links are to the points' own report pages beside it in the runs folder.
+links are to the points' own report pages beside it in the runs folder (every point's with --runs, the
+chosen design's otherwise).
 """
 
 from __future__ import annotations
@@ -104,12 +105,23 @@ def sweep_html(sweep_dir: Path) -> str:
             parts.append("<p class='failed'>No point qualifies.</p>")
         else:
             swept = ", ".join(f"{p} = {fmt(selection['row'].get(p))}" for p in paths)
+            run = _run_link(out, sweep_dir, selection.get("run_id"))
+            if selection.get("run_error"):
+                run = f"none: its run failed ({html.escape(str(selection['run_error']))})"
             parts.append(f"<p>Point <b>{best}</b> ({html.escape(swept)}): {html.escape(selection.get('column', ''))} = "
-                         f"{html.escape(fmt(selection.get('value')))}, run {_run_link(out, sweep_dir, selection.get('run_id'))}.</p>")
+                         f"{html.escape(fmt(selection.get('value')))}, run {run}.</p>")
 
     parts.append("<h2 id='points'>Points</h2>")
     parts.append("<p class='note'>Infeasible designs and failed runs are greyed, with their reason; the best point is highlighted. "
                  "The metrics are those the figures show.</p>")
+    if info.get("point_runs") is False:
+        example = " ".join([*(f"--set {o}" for o in info.get("overrides", [])), *(f"--set {p}={fmt(frame[p].iloc[0])}" for p in paths)])
+        parts.append("<p class='note'>The points were computed without run folders (the default; <code>pnsa sweep --runs</code> "
+                     "keeps every point as a tracked run): each is its row here, with every metric and check in sweep.parquet. "
+                     + ("The chosen design was run as a tracked run (linked). " if selection and selection.get("run_id") else "")
+                     + "Any point is a tracked run with one command, e.g. point 0: <code>pnsa run "
+                     + html.escape(f"{info.get('spec_source') or 'SPEC'} {example}")
+                     + "</code>.</p>")
     head = ["point", *paths, "status", "verdict", *plotted, "run", "reason"]
     body = []
     for row in frame.to_dict(orient="records"):
@@ -142,7 +154,7 @@ def sweep_html(sweep_dir: Path) -> str:
 def _run_link(out: Path, sweep_dir: Path, run_id: Any) -> str:
     """A link to a point's report, relative to the sweep folder (the page moves with the runs folder)."""
     if not isinstance(run_id, str) or not run_id:
-        return ""
+        return "—"
     if not (out / run_id / "report.html").is_file():
         return html.escape(run_id) + " (removed)" if not (out / run_id).is_dir() else html.escape(run_id)
     return f"<a href='../../{html.escape(run_id)}/report.html'>{html.escape(run_id)}</a>"

@@ -1,7 +1,9 @@
 """Where sweep points run: in this process, on a local process pool, or on a Dask distributed cluster.
 
-Every executor runs the same function, `run_point`, which is one ordinary `run_spec` run (its own run
-folder, manifest and cache use) with no console, and returns a picklable `PointResult`. A point that
+Every executor runs the same function, `run_point`, and gets back a picklable `PointResult`. By default a
+point is computed in memory (`pipeline.runner.evaluate_spec`: its metrics, checks and verdict, nothing
+written), so a sweep pays for numerics; with `PointTask.run_folder` (`pnsa sweep --runs`, or per-point
+figures) it is one ordinary `run_spec` run (its own run folder, manifest and cache use) with no console. A point that
 fails (NumericsError, any exception in a stage) comes back as a failed result with its error; it
 never stops the other points. Executors yield results as points finish, so the parent process owns
 the one progress bar and the sweep folder.
@@ -9,13 +11,15 @@ the one progress bar and the sweep folder.
 Process-pool workers are forked once the parent has imported pnsa (so a worker starts in
 milliseconds) and ignore SIGINT: Ctrl-C is handled by the parent, which cancels queued points and
 terminates the workers. A point killed mid-run leaves only a hidden ``.tmp-*`` folder, never a run.
-The Dask executor uses `distributed` as it is (a scheduler address, or a LocalCluster); points
-must see the same runs folder, so on a real cluster ``--out`` has to be a shared file system.
+The Dask executor uses `distributed` as it is (a scheduler address, or a LocalCluster); points with
+run folders must see the same runs folder, so on a real cluster ``--out`` has to be a shared file system
+(points without run folders only read the cache there, if it is there).
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
 import multiprocessing as mp
 import os
 import signal
@@ -40,6 +44,9 @@ class PointTask:
     cache_dir: str | None = None
     force: bool = False
     figures: bool = False  # sweep points skip their figures unless asked (`pnsa report RUN` draws them later)
+    # an ordinary run (folder, manifest, report, cache entries) or, by default, only the point's row:
+    # computed in memory (pipeline.runner.evaluate_spec), nothing written
+    run_folder: bool = False
     registry: str = "pnsa_cli.pipeline.graph:STAGES"
     overrides: tuple[str, ...] = ()  # path=value items that make the point from the spec file (--set, its values)
     sweep_id: str = ""
@@ -59,6 +66,8 @@ class PointResult:
     verdict     -- feasible | warnings | infeasible, or None without any check
     reused      -- an earlier run of this very point (same stage keys) stands for it; nothing ran
     seconds     -- wall time of the point in its worker [s]
+    keys        -- stage -> cache key the point ran with (a point without a run folder is reused by them)
+    stage_seconds -- stage -> seconds in its stage function (points without a run folder)
     """
 
     index: int
@@ -74,11 +83,68 @@ class PointResult:
     verdict: str | None = None
     reused: bool = False
     seconds: float = 0.0
+    keys: dict[str, str] = field(default_factory=dict)
+    stage_seconds: dict[str, float] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> PointResult:
+        """The inverse of to_json (tuples restored); unknown keys are ignored (a log of a later version)."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        kw = {k: v for k, v in data.items() if k in known}
+        kw["metrics"] = tuple((str(a), str(b), float(c), str(d)) for a, b, c, d in kw.get("metrics", ()))
+        kw["checks"] = tuple((str(a), str(b), str(c), str(d)) for a, b, c, d in kw.get("checks", ()))
+        return cls(**kw)
+
+
+def _error_fields(exc: BaseException) -> dict[str, str]:
+    from pnsa_cli.errors import PnsaError
+
+    message = str(exc) or type(exc).__name__
+    if not isinstance(exc, PnsaError):
+        message = f"{type(exc).__name__}: {message}"
+    return {"error": message, "error_type": type(exc).__name__}
 
 
 def run_point(task: PointTask) -> PointResult:
-    """Run one point as an ordinary run; every failure becomes a failed PointResult."""
-    from pnsa_cli.errors import PnsaError
+    """Run one point (an ordinary run with task.run_folder or per-point figures, else in memory); every
+    failure becomes a failed PointResult."""
+    if task.run_folder or task.figures:
+        return _run_point_folder(task)
+    from pnsa_cli.pipeline import graph
+    from pnsa_cli.pipeline.runner import Evaluation, default_cache, evaluate_spec
+    from pnsa_cli.spec import parse
+
+    t0 = time.perf_counter()
+    ev = Evaluation()
+    status, error = "complete", {}
+    try:
+        spec = parse(task.data)  # validated with the stages' checks in `prepare`; the pure parse suffices here
+        cache_dir = Path(task.cache_dir) if task.cache_dir else default_cache(Path(task.out))
+        evaluate_spec(spec, stages=graph.resolve_registry(task.registry), cache_dir=cache_dir, force=task.force, record=ev)
+    except Exception as exc:  # noqa: BLE001 - a failed point is recorded, never raised
+        status, error = "failed", _error_fields(exc)  # ev.keys ends with the key of the stage that failed
+    verdict = ev.verdict()
+    done = dict(ev.stage_cache)
+    return PointResult(
+        task.index,
+        status,
+        cached=status == "complete" and bool(done) and all(v == "hit" for v in done.values()),
+        stage_cache=done,
+        metrics=tuple(ev.metrics),
+        checks=tuple(ev.checks),
+        verdict=verdict["status"] if verdict else None,
+        seconds=time.perf_counter() - t0,
+        keys=dict(ev.keys),
+        stage_seconds={n: round(v, 6) for n, v in ev.stage_seconds.items()},
+        **error,
+    )
+
+
+def _run_point_folder(task: PointTask) -> PointResult:
+    """Run one point as an ordinary run (its own folder, manifest, report and cache entries)."""
     from pnsa_cli.pipeline import graph
     from pnsa_cli.pipeline.runner import run_spec
     from pnsa_cli.spec import parse
@@ -105,10 +171,7 @@ def run_point(task: PointTask) -> PointResult:
         for note in getattr(exc, "__notes__", []):
             if note.startswith("run folder (status failed): "):
                 run_dir = note.split(": ", 1)[1]
-        message = str(exc) or type(exc).__name__
-        if not isinstance(exc, PnsaError):
-            message = f"{type(exc).__name__}: {message}"
-        error = {"error": message, "error_type": type(exc).__name__}
+        error = _error_fields(exc)
         if run_dir is None:  # failed before the runner had a folder (or could not publish it)
             return PointResult(task.index, "failed", seconds=time.perf_counter() - t0, **error)
         return point_result(task.index, Path(run_dir), "failed", time.perf_counter() - t0, **error)

@@ -82,6 +82,7 @@ class Selection:
     completed: int = 0
     infeasible: int = 0
     any_verdict: bool = False
+    run_error: str = ""  # why the chosen point has no run (its run, made after a sweep without --runs, failed)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -95,6 +96,7 @@ class Selection:
             "feasible": self.feasible,
             "point": self.point,
             "run_id": self.run_id,
+            **({"run_error": self.run_error} if self.run_error else {}),
             "value": self.value,
             "row": self.row,
         }

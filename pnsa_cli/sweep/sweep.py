@@ -4,22 +4,27 @@
 such as robot.urdf, read in as `pnsa run` does) and validates all of them with ``parse`` before
 anything runs, reporting every problem at once with the point index, in the `pnsa validate` style;
 it also checks the names `--best`, `--where` and `--metric` use against what the stages write
-(pnsa_cli/sweep/names.py). `run_sweep` runs the points on an executor (each an ordinary run with
-its own folder, manifest and cache use) and keeps the sweep folder
-``<out>/sweeps/<UTC time>_<name>_<hash>/`` current:
+(pnsa_cli/sweep/names.py). `run_sweep` runs the points on an executor and keeps the sweep folder
+``<out>/sweeps/<UTC time>_<name>_<hash>/`` current. By default a point is computed in memory and
+keeps only its row (and its line in points.jsonl), so a sweep pays for numerics, not for storage;
+with ``point_runs`` (`pnsa sweep --runs`, or per-point figures) every point is an ordinary run with
+its own folder, manifest, report and cache entries. With --best, the chosen point is run once more as
+an ordinary run, so the design picked has its report (and figures) whichever way the points ran.
 
     sweep.json      definition (spec, grid), status, point count, done / failed / cached / reused, attempts
     sweep.parquet   one row per point: swept values, status, verdict, run id, error, the reason an
                     infeasible design fails, every scalar metric (``stage.metric``) and every check
                     status (``check.stage.check``) of the stages that completed
+    points.jsonl    the result of every point computed without a run folder, with its stage keys,
+                    appended as it finishes (what reuses it)
     figures/        the chosen metrics against each swept group, heat maps over pairs
     selection.json  the chosen point when a `--best` objective was given
     report.html     one self-contained page: grid, selection, points, figures
 
 Running a sweep again finds the latest sweep folder of the same name and definition (spec data and
-grid). A point is *reused* when a run of that very point (the same stage cache keys, so the same
-spec values and code) completed for that sweep, or failed in the numerics after the stages before
-ran with those keys: nothing runs for it. An unfinished sweep (Ctrl-C, SIGKILL, a crash) resumes in
+grid). A point is *reused* when a run of that very point, or its line in points.jsonl (the same
+stage cache keys, so the same spec values and code), completed for that sweep, or failed in the
+numerics after the stages before ran with those keys: nothing runs for it. An unfinished sweep (Ctrl-C, SIGKILL, a crash) resumes in
 its folder, the points that had finished reused. A finished one whose completed points are all
 current is reused in place ("unchanged and complete", or with the points `pnsa rm` removed run
 again); if the code changed since, the sweep starts a new folder, and the old one stays as the
@@ -28,6 +33,7 @@ record of what the old code gave.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -309,6 +315,32 @@ def current_points(prepared: PreparedSweep, out: Path, sweep_id: str) -> dict[in
     return found
 
 
+def logged_points(prepared: PreparedSweep, sweep_dir: Path) -> dict[int, PointResult]:
+    """Point index -> the logged result (points.jsonl) of a point computed without a run folder that
+    stands for it: completed with the current stage keys, or failed in the numerics (NumericsError)
+    with the current keys of every stage up to the one that failed. The newest such line wins."""
+    registry = graph.resolve_registry(prepared.definition.registry)
+    found: dict[int, PointResult] = {}
+    wanted: dict[int, dict[str, str]] = {}
+    for line in reversed(store.read_json_lines(sweep_dir / runs.SWEEP_POINTS_LOG)):
+        try:
+            r = PointResult.from_json(line)
+        except (TypeError, ValueError, KeyError):
+            continue  # not a point's line
+        i = r.index
+        if not isinstance(i, int) or not 0 <= i < len(prepared.data) or i in found or not r.keys:
+            continue
+        if i not in wanted:
+            wanted[i] = expected_keys(prepared.data[i], registry)
+        if r.status == "complete":
+            current = r.keys == wanted[i]
+        else:
+            current = r.error_type == "NumericsError" and all(wanted[i].get(n) == k for n, k in r.keys.items())
+        if current:
+            found[i] = dataclasses.replace(r, reused=True, seconds=0.0)
+    return found
+
+
 def _completed_points(sweep_dir: Path) -> set[int]:
     """Points a sweep's table records as complete (not those `pnsa rm` marked removed)."""
     try:
@@ -334,6 +366,7 @@ def run_sweep(
     progress: Callable[[SweepCounts], None] | None = None,
     figures: bool = True,
     point_figures: bool = False,
+    point_runs: bool = False,
     figure_progress: Callable[[int, int], None] | None = None,
     on_start: Callable[[str, Path, str], None] | None = None,
 ) -> SweepResult:
@@ -343,24 +376,31 @@ def run_sweep(
     error in this process the folder is marked interrupted / crashed with what finished, and the
     exception propagates; running the same definition again resumes it.
     figure_progress(done, total) follows the sweep's figures as they are drawn.
+    point_runs: every point an ordinary run folder (implied by point_figures); by default a point is
+    computed in memory and keeps only its row and its line in points.jsonl.
     on_start(kind, folder, text) says where the sweep goes before anything runs ("new", "resumed", "reused").
     """
     definition = prepared.definition
     out = Path(out)
+    point_runs = point_runs or point_figures
     started = runs.utc_now()
     found = next(((d, i) for d, i in reversed(folders.all_sweeps(out))
                   if i.get("digest") == prepared.digest and i.get("name") == definition.name and not _in_progress(i)), None)
-    reuse: dict[int, Path] = {}
+    reuse: dict[int, Path] = {}  # points an earlier run folder stands for
+    logged: dict[int, PointResult] = {}  # points a line of points.jsonl stands for (without --runs)
     kind = "new"
     if found is not None:
         previous_dir, previous = found
-        reuse = {} if force else current_points(prepared, out, previous_dir.name)
+        if not force:
+            reuse = current_points(prepared, out, previous_dir.name)
+            if not point_runs:
+                logged = {i: r for i, r in logged_points(prepared, previous_dir).items() if i not in reuse}
         if previous.get("status") in folders.RESUMABLE:
             kind = "resumed"
-        elif not force and _completed_points(previous_dir) <= set(reuse):
+        elif not force and _completed_points(previous_dir) <= set(reuse) | set(logged):
             kind = "reused"  # finished, and every point it had completed is still current
         else:
-            reuse = {}  # finished with older code (or --force): a new folder, the old one stays as it was
+            reuse, logged = {}, {}  # finished with older code (or --force): a new folder, the old one stays as it was
     if kind == "new":
         sweep_dir, sid = folders.new_sweep_dir(out, started, definition.name, prepared.digest)
         info_before: dict[str, Any] = {}
@@ -381,6 +421,11 @@ def run_sweep(
             results[i] = point_result(i, run_dir, "failed", 0.0, reused=True, error=error.get("message"), error_type=error.get("type"))
             counts.failed += 1
         counts.reused += 1
+    for i, r in sorted(logged.items()):
+        results[i] = r
+        counts.done += r.status == "complete"
+        counts.failed += r.status != "complete"
+        counts.reused += 1
     pending = [i for i in range(counts.total) if i not in results]
     unchanged = kind == "reused" and not pending
     if on_start is not None:
@@ -399,6 +444,7 @@ def run_sweep(
         "paths": list(definition.grid.paths),
         "stages": list(prepared.stages),
         "point_count": counts.total,
+        "point_runs": point_runs,
         "done": 0,
         "failed": 0,
         "cached": 0,
@@ -431,8 +477,9 @@ def run_sweep(
 
     write_info()
     width = len(str(max(0, counts.total - 1)))
-    tasks = [
-        PointTask(
+
+    def task(i: int, run_folder: bool, draw: bool) -> PointTask:
+        return PointTask(
             index=i,
             data=prepared.data[i],
             out=str(out),
@@ -440,13 +487,15 @@ def run_sweep(
             spec_source=definition.spec_source,
             cache_dir=str(cache_dir) if cache_dir else None,
             force=force,
-            figures=point_figures,
+            figures=draw,
+            run_folder=run_folder,
             registry=definition.registry,
             overrides=(*definition.overrides, *(override_item(p, v) for p, v in prepared.points[i].items())),
             sweep_id=sid,
         )
-        for i in pending
-    ]
+
+    tasks = [task(i, point_runs, point_figures) for i in pending]
+    log = sweep_dir / runs.SWEEP_POINTS_LOG
     t0 = time.perf_counter()
     last_flush = 0.0
     if progress:
@@ -461,6 +510,8 @@ def run_sweep(
     try:
         for result in executor.run(tasks):
             results[result.index] = result
+            if not point_runs:
+                store.append_json_line(log, result.to_json())
             if result.status == "complete":
                 counts.done += 1
                 counts.cached += int(result.cached)
@@ -498,6 +549,9 @@ def run_sweep(
     if definition.objective is not None:
         try:
             selection = select_best(table, definition.objective, definition.constraints, definition.grid.paths, definition.any_verdict)
+            if selection.point is not None and not selection.run_id:
+                selection, table = _run_chosen(prepared, selection, task(selection.point, True, figures), results)
+                _write_table(sweep_dir, table, units, sid)
             store.write_json(sweep_dir / "selection.json", selection.to_json())
         except SpecError as exc:
             late_errors.extend(exc.problems)
@@ -530,6 +584,27 @@ def run_sweep(
         )
         raise exc
     return SweepResult(sweep_dir, sid, status, counts, table, units, kind == "resumed", selection, fig_names, unchanged, kind == "reused")
+
+
+def _run_chosen(prepared: PreparedSweep, selection: Selection, chosen: PointTask,
+                results: dict[int, PointResult]) -> tuple[Selection, pd.DataFrame]:
+    """The chosen point of a sweep whose points kept no run folder, run once more as an ordinary run
+    (the design picked gets its folder, report and figures); its row then names that run.
+
+    The run computes what the point computed (same spec, same code); should it fail all the same, the
+    selection stays, without a run, and says why."""
+    from pnsa_cli.sweep.executors import run_point
+
+    got = run_point(chosen)
+    i = chosen.index
+    if got.status == "complete":
+        results[i] = dataclasses.replace(got, reused=results[i].reused, seconds=results[i].seconds,
+                                         keys=results[i].keys, stage_seconds=results[i].stage_seconds)
+        selection = dataclasses.replace(selection, run_id=got.run_id, row={**selection.row, "run_id": got.run_id})
+    else:
+        selection = dataclasses.replace(selection, run_error=got.error or "the run failed")
+    table, _, _ = build_table(prepared, results)
+    return selection, table
 
 
 def _recheck_names(prepared: PreparedSweep, result: PointResult, named: list[tuple[str, str]]) -> None:

@@ -113,8 +113,11 @@ def resolve(ref: str, out: Path) -> Path:
 
     `latest~N` counts the runs `pnsa runs` lists, not sweep points: after a sweep, `latest` is still
     the run made last with `pnsa run`. A point is reached by its id (or a unique prefix of it).
-    An ambiguous prefix is a usage error (SpecError, exit 2) listing the runs it matches.
+    An ambiguous prefix is a usage error (SpecError, exit 2) listing the runs it matches; so is an empty
+    reference (it would be a prefix of every id, and the path of the current folder).
     """
+    if not ref.strip():
+        raise SpecError([("run", "empty run reference: give a run id, a unique prefix of one, latest[~N] or a run folder")])
     path = Path(ref)
     if (path / "manifest.json").is_file():
         return path
@@ -282,6 +285,7 @@ def _process_start(pid: int) -> float | None:
 SWEEPS_DIR = "sweeps"
 SWEEP_FILE = "sweep.json"
 SWEEP_TABLE = "sweep.parquet"
+SWEEP_POINTS_LOG = "points.jsonl"  # one line per point computed without a run folder (what resumes it)
 
 
 def sweeps_root(out: Path) -> Path:

@@ -223,6 +223,42 @@ def write_bytes(path: str | Path, payload: bytes) -> None:
     _atomic_write_bytes(Path(path), payload)
 
 
+def append_json_line(path: str | Path, data: Any) -> None:
+    """Append one JSON object as a line (a log read back by read_json_lines). Not atomic by rename: a
+    process killed mid-write leaves at most a torn last line, which read_json_lines skips (and the next
+    line appended starts on a line of its own)."""
+    path = Path(path)
+    line = (json.dumps(data, separators=(",", ":"), default=_json_default) + "\n").encode("utf-8")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "ab+") as fh:
+            if fh.tell() > 0:
+                fh.seek(-1, os.SEEK_END)
+                if fh.read(1) != b"\n":
+                    line = b"\n" + line  # after a torn line
+            fh.write(line)
+    except OSError as exc:
+        raise StoreError(f"cannot write {path}: {exc.strerror or exc}") from None
+
+
+def read_json_lines(path: str | Path) -> list[Any]:
+    """The objects of a log written by append_json_line ([] without the file); a torn line is skipped."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        return []
+    except OSError as exc:
+        raise StoreError(f"cannot read {path}: {exc.strerror or exc}") from None
+    out = []
+    for line in text.splitlines():
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue  # the last line of a process killed while appending
+    return out
+
+
 def write_json(path: str | Path, data: Any) -> None:
     write_text(path, json.dumps(data, indent=2, sort_keys=False, default=_json_default) + "\n")
 
@@ -498,6 +534,11 @@ class Cache:
 
     def load(self, stage: str, key: str) -> tuple[StageOutput, dict[str, Any]]:
         return load_stage_folder(self.path(stage, key))
+
+    def load_judgement(self, stage: str, key: str) -> tuple[list[Metric], list[Check]]:
+        """An entry's metrics and checks without its tables (what a sweep point's row needs)."""
+        info = read_json(self.path(stage, key) / "stage.json")
+        return [Metric(**m) for m in info["metrics"]], [Check(**c) for c in info.get("checks", [])]
 
     def copy_into(self, stage: str, key: str, target: Path, run_id: str) -> None:
         """Materialise a cache entry as a run's stage folder, stamping the run id into each table.

@@ -47,14 +47,19 @@ def pages(paper_small, braun_pair, tmp_path_factory) -> dict[str, Path]:
         r = run_main("diff", a, b, "--out", out, "--html", target)
         assert r.code == 0, r.stderr
         found[name] = target
-    sweeps = root / "sweep-runs"
-    r = run_main("sweep", SPECS / "small.yaml", "--grid", "actuator.cam.k_c=18000,24000", "--out", sweeps, "--workers", "1")
+    sweeps = root / "sweep-runs"  # every point a run (--runs): the sweep's page links their pages
+    r = run_main("sweep", "--runs", SPECS / "small.yaml", "--grid", "actuator.cam.k_c=18000,24000", "--out", sweeps, "--workers", "1")
     assert r.code == 0, r.stderr
-    for report in sorted((sweeps / "sweeps").glob("*/report.html")):  # the sweep's own page, where sweeps write one
-        found[f"sweep {report.parent.name}"] = report
+    lean = root / "sweep-rows"  # the default: points are rows, the --best design a run
+    r = run_main("sweep", SPECS / "small.yaml", "--grid", "actuator.cam.k_c=18000,24000", "--out", lean, "--workers", "1",
+                 "--best", "analytic.k_total_min=min")
+    assert r.code == 0, r.stderr
+    for folder in (sweeps, lean):
+        for report in sorted((folder / "sweeps").glob("*/report.html")):  # the sweep's own page
+            found[f"sweep {folder.name} {report.parent.name}"] = report
     points = sorted(p for p in sweeps.glob("*/report.html"))
-    assert len(points) == 2
-    for report in points:
+    assert len(points) == 2 and len(list(lean.glob("*/report.html"))) == 1
+    for report in [*points, *lean.glob("*/report.html")]:
         found[f"sweep point {report.parent.name}"] = report
     return found
 

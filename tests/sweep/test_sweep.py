@@ -1,4 +1,6 @@
-"""Sweeps end to end: points as ordinary runs on every executor, the sweep folder, failures, interruption.
+"""Sweeps end to end: points computed in memory (the default) or as ordinary runs (`point_runs`, --runs) on
+every executor, the sweep folder, failures, interruption. The run-folder points are the reference the
+in-memory ones are held to, column for column.
 
 Behaviour from issue 8 and pnsa_cli/sweep/sweep.py's docstring. Points use tests/specs/small.yaml
 with the figure-free analytic stage of tests/sweep/conftest.py. The physics checks (which prove a
@@ -55,8 +57,32 @@ def pnsa20(tmp_path_factory):
     """The 20-point PNSA sweep (k_c x a), in-process; shared by the checks below."""
     out = tmp_path_factory.mktemp("pnsa20") / "runs"
     with InProcessExecutor() as ex:
-        result = run_sweep(points(K_C, ARM), out, ex, figures=False)
+        result = run_sweep(points(K_C, ARM), out, ex, figures=False, point_runs=True)
     return out, result
+
+
+def test_points_without_run_folders_match_the_runs_exactly(tmp_path, pnsa20):
+    """The default sweep: every point computed in memory, the same row as its run, nothing written but the sweep."""
+    out = tmp_path / "runs"
+    with InProcessExecutor() as ex:
+        lean = run_sweep(points(K_C, ARM), out, ex, figures=False)
+    ref = pnsa20[1].table
+    assert lean.status == "complete" and lean.counts.done == 20 and lean.counts.cached == 0
+    same = [c for c in ref.columns if c not in ("run_id", "seconds")]
+    assert set(lean.table.columns) == set(ref.columns)
+    pd.testing.assert_frame_equal(lean.table[same], ref[same], check_exact=True)  # metrics, checks, verdicts, reasons
+    assert set(lean.table["run_id"]) == {""}
+    assert sorted(p.name for p in out.iterdir()) == ["sweeps"]  # no run folder, no cache
+    log = store.read_json_lines(lean.sweep_dir / "points.jsonl")
+    assert sorted(r["index"] for r in log) == list(range(20)) and all(len(r["keys"]) == 2 for r in log)
+    info = json.loads((lean.sweep_dir / "sweep.json").read_text())
+    assert info["point_runs"] is False and json.loads((pnsa20[1].sweep_dir / "sweep.json").read_text())["point_runs"] is True
+    # every point's stage keys are the keys its run used: the same cache entries, the same code
+    for r in log:
+        run = pnsa20[0] / ref["run_id"][r["index"]]
+        assert r["keys"] == {n: e["key"] for n, e in manifest(run)["stages"].items()}
+    # the time of a point is its stage functions', nearly all of it
+    assert all(0 < sum(r["stage_seconds"].values()) <= r["seconds"] for r in log)
 
 
 def test_twenty_point_sweep_runs_every_point_as_a_run(pnsa20):
@@ -131,37 +157,49 @@ def test_process_pool_gives_the_same_results(tmp_path, pnsa20):
     assert not list(out.glob(".tmp-*"))
 
 
-def test_dask_local_cluster_gives_the_same_results(tmp_path, pnsa20):
+@pytest.mark.parametrize("point_runs", [False, True])
+def test_dask_local_cluster_gives_the_same_results(tmp_path, pnsa20, point_runs):
     out = tmp_path / "runs"
     with DaskExecutor(workers=2, processes=False) as ex:
         result = run_sweep(
-            prepare(definition("actuator.cam.k_c=15000,22500", "actuator.a=0.02,0.03,0.04")), out, ex, figures=False
+            prepare(definition("actuator.cam.k_c=15000,22500", "actuator.a=0.02,0.03,0.04")), out, ex, figures=False,
+            point_runs=point_runs,
         )
-    assert result.status == "complete" and result.counts.done == 6
+    assert result.status == "complete" and result.counts.done == 6 and len(run_dirs(out)) == (6 if point_runs else 0)
     ref = pnsa20[1].table.set_index(["actuator.cam.k_c", "actuator.a"])
     got = result.table.set_index(["actuator.cam.k_c", "actuator.a"])
     pd.testing.assert_frame_equal(got[METRICS], ref.loc[got.index, METRICS], check_exact=True)
     assert json.loads((result.sweep_dir / "sweep.json").read_text())["attempts"][0]["executor"]["kind"] == "dask"
 
 
-def test_another_grid_is_a_new_folder_of_cache_hits(pnsa20):
+@pytest.mark.parametrize("point_runs", [False, True])
+def test_another_grid_is_a_new_folder_of_cache_hits(pnsa20, point_runs):
+    """The cache entries of a sweep with --runs serve a later sweep, with run folders or without (read only)."""
     out, first = pnsa20
+    before = run_dirs(out)
     with InProcessExecutor() as ex:
         again = run_sweep(
-            prepare(definition("actuator.cam.k_c=15000:30000:5", "actuator.a=0.02,0.03")), out, ex, figures=False
+            prepare(definition("actuator.cam.k_c=15000:30000:5", "actuator.a=0.02,0.03", name=f"t{point_runs}")), out, ex,
+            figures=False, point_runs=point_runs,
         )
     assert not again.resumed and not again.unchanged and again.sweep_dir != first.sweep_dir
     assert again.counts.cached == again.counts.done == 10 and again.counts.reused == 0
+    assert len(run_dirs(out)) == len(before) + (10 if point_runs else 0)
+    ref = first.table.set_index(["actuator.cam.k_c", "actuator.a"])
+    got = again.table.set_index(["actuator.cam.k_c", "actuator.a"])
+    pd.testing.assert_frame_equal(got[METRICS], ref.loc[got.index, METRICS], check_exact=True)
 
 
-def test_rerun_of_an_unchanged_finished_sweep_reuses_its_folder_and_runs(tmp_path):
+@pytest.mark.parametrize("point_runs", [False, True])
+def test_rerun_of_an_unchanged_finished_sweep_reuses_its_folder_and_runs(tmp_path, point_runs):
     out = tmp_path / "runs"
     grid = ("actuator.cam.k_c=16000,24000", "actuator.a=0.025,0.035")
     with InProcessExecutor() as ex:
-        first = run_sweep(prepare(definition(*grid)), out, ex, figures=False)
+        first = run_sweep(prepare(definition(*grid)), out, ex, figures=False, point_runs=point_runs)
     before = run_dirs(out)
+    assert len(before) == (4 if point_runs else 0)
     with InProcessExecutor() as ex:
-        again = run_sweep(prepare(definition(*grid)), out, ex, figures=False)
+        again = run_sweep(prepare(definition(*grid)), out, ex, figures=False, point_runs=point_runs)
     assert again.unchanged and again.sweep_dir == first.sweep_dir and again.counts.reused == again.counts.done == 4
     assert run_dirs(out) == before  # no new run folder
     assert list(again.table["run_id"]) == list(first.table["run_id"]) and list(again.table["reused"]) == [True] * 4
@@ -170,23 +208,40 @@ def test_rerun_of_an_unchanged_finished_sweep_reuses_its_folder_and_runs(tmp_pat
     assert [a["reused"] for a in info["attempts"]] == [0, 4] and info["status"] == "complete"
     # --force recomputes: a new folder, new runs
     with InProcessExecutor() as ex:
-        forced = run_sweep(prepare(definition(*grid)), out, ex, figures=False, force=True)
-    assert forced.sweep_dir != first.sweep_dir and forced.counts.reused == 0 and len(run_dirs(out)) == 8
+        forced = run_sweep(prepare(definition(*grid)), out, ex, figures=False, force=True, point_runs=point_runs)
+    assert forced.sweep_dir != first.sweep_dir and forced.counts.reused == 0 and len(run_dirs(out)) == (8 if point_runs else 0)
+    pd.testing.assert_frame_equal(forced.table[METRICS], first.table[METRICS], check_exact=True)
 
 
-def test_a_point_whose_code_changed_is_not_reused(tmp_path, monkeypatch):
+def test_a_sweep_with_runs_reuses_points_without_run_folders_only_as_runs(tmp_path):
+    """--runs asks for run folders: a finished sweep whose points have none is not taken up, a new folder is;
+    the other way round, a sweep without --runs takes up the runs of a finished sweep with them."""
+    out = tmp_path / "runs"
+    grid = ("actuator.cam.k_c=16000,24000",)
+    with InProcessExecutor() as ex:
+        lean = run_sweep(prepare(definition(*grid)), out, ex, figures=False)
+        runs_sweep = run_sweep(prepare(definition(*grid)), out, ex, figures=False, point_runs=True)
+        lean_again = run_sweep(prepare(definition(*grid)), out, ex, figures=False)
+    assert runs_sweep.sweep_dir != lean.sweep_dir and runs_sweep.counts.reused == 0 and len(run_dirs(out)) == 2
+    assert lean_again.unchanged and lean_again.sweep_dir == runs_sweep.sweep_dir
+    assert list(lean_again.table["run_id"]) == list(runs_sweep.table["run_id"])
+
+
+@pytest.mark.parametrize("point_runs", [False, True])
+def test_a_point_whose_code_changed_is_not_reused(tmp_path, monkeypatch, point_runs):
     """A finished sweep whose points' stage keys are no longer current (the code changed) starts a new
     folder, and the old one stays as the record of what the old code gave."""
     from pnsa_cli.sweep import sweep as sweep_module
 
     out = tmp_path / "runs"
     with InProcessExecutor() as ex:
-        first = run_sweep(prepare(definition("actuator.cam.k_c=16000,24000")), out, ex, figures=False)
+        first = run_sweep(prepare(definition("actuator.cam.k_c=16000,24000")), out, ex, figures=False, point_runs=point_runs)
     real = sweep_module.expected_keys
     monkeypatch.setattr(sweep_module, "expected_keys", lambda data, registry: {**real(data, registry), "analytic": "changed"})
     with InProcessExecutor() as ex:
-        again = run_sweep(prepare(definition("actuator.cam.k_c=16000,24000")), out, ex, figures=False)
-    assert again.sweep_dir != first.sweep_dir and again.counts.reused == 0 and again.counts.cached == 2
+        again = run_sweep(prepare(definition("actuator.cam.k_c=16000,24000")), out, ex, figures=False, point_runs=point_runs)
+    # with runs, the cache entries are hits (the patched keys are the sweep's view, not the runner's)
+    assert again.sweep_dir != first.sweep_dir and again.counts.reused == 0 and again.counts.cached == (2 if point_runs else 0)
     assert json.loads((first.sweep_dir / "sweep.json").read_text())["status"] == "complete"
 
 
@@ -206,11 +261,12 @@ class InterruptAfter:
         raise KeyboardInterrupt
 
 
-def test_interrupted_sweep_is_marked_and_resumes_from_the_cache(tmp_path):
+@pytest.mark.parametrize("point_runs", [False, True])
+def test_interrupted_sweep_is_marked_and_resumes_from_the_cache(tmp_path, point_runs):
     out = tmp_path / "runs"
     prepared = prepare(definition("actuator.cam.k_c=16000:24000:3", "actuator.a=0.025,0.035"))
     with pytest.raises(KeyboardInterrupt) as info:
-        run_sweep(prepared, out, InterruptAfter(3), figures=False)
+        run_sweep(prepared, out, InterruptAfter(3), figures=False, point_runs=point_runs)
     sweeps = list((out / "sweeps").iterdir())
     assert len(sweeps) == 1
     assert any("rerun the same command to resume" in n and str(sweeps[0]) in n for n in info.value.__notes__)
@@ -221,19 +277,26 @@ def test_interrupted_sweep_is_marked_and_resumes_from_the_cache(tmp_path):
 
     with InProcessExecutor() as ex:
         result = run_sweep(
-            prepare(definition("actuator.cam.k_c=16000:24000:3", "actuator.a=0.025,0.035")), out, ex, figures=False
+            prepare(definition("actuator.cam.k_c=16000:24000:3", "actuator.a=0.025,0.035")), out, ex, figures=False,
+            point_runs=point_runs,
         )
     assert result.resumed and result.sweep_dir == sweeps[0] and result.status == "complete"
     assert list(result.table["reused"]) == [True] * 3 + [False] * 3  # the 3 done before Ctrl-C are not run again
-    assert list(result.table["run_id"][:3]) == list(partial["run_id"][:3]) and len(run_dirs(out)) == 6
+    assert list(result.table["run_id"][:3]) == list(partial["run_id"][:3]) and len(run_dirs(out)) == (6 if point_runs else 0)
+    assert list(result.table["cached"]) == [False] * 6  # the resumed points were not read from a cache either
+    if not point_runs:  # 3 lines before Ctrl-C, 3 after
+        assert sorted(r["index"] for r in store.read_json_lines(sweeps[0] / "points.jsonl")) == list(range(6))
     state = json.loads((sweeps[0] / "sweep.json").read_text())
     assert [a["status"] for a in state["attempts"]] == ["interrupted", "complete"] and state["reused"] == 3
 
 
-def test_failed_point_is_recorded_and_the_others_finish(tmp_path, sweep_cli):
+@pytest.mark.parametrize("point_runs", [False, True])
+def test_failed_point_is_recorded_and_the_others_finish(tmp_path, sweep_cli, point_runs):
     out = tmp_path / "runs"
+    runs_flag = ("--runs",) if point_runs else ()
     res = sweep_cli(
         "sweep",
+        *runs_flag,
         SMALL_SPEC,
         "--set",
         "actuator.a=0.04",  # the calibration double warns: a check of the stage before the failure
@@ -253,8 +316,11 @@ def test_failed_point_is_recorded_and_the_others_finish(tmp_path, sweep_cli):
     t = store.read_table(d / "sweep.parquet").frame
     assert list(t["status"]) == ["complete", "failed", "complete"]
     assert "injected test failure at actuator.cam.k_c = 12345 N/m" in t["error"][1]
-    failed_run = out / t["run_id"][1]
-    assert manifest(failed_run)["status"] == "failed"  # the runner's failed run folder, linked from the row
+    if point_runs:
+        failed_run = out / t["run_id"][1]
+        assert manifest(failed_run)["status"] == "failed"  # the runner's failed run folder, linked from the row
+    else:
+        assert set(t["run_id"]) == {""} and sorted(p.name for p in out.iterdir()) == ["sweeps"]
     assert np.isnan(t["analytic.k_II1"][1]) and np.isfinite(t["analytic.k_II1"][[0, 2]]).all()
     # the failed point keeps the metrics and checks of the stage that completed before the failure
     assert t["calibration.a"][1] == 0.04 and t["check.calibration.lever_arm_compact"][1] == "warn"
@@ -266,7 +332,7 @@ def test_failed_point_is_recorded_and_the_others_finish(tmp_path, sweep_cli):
     assert info["status"] == "failed" and (info["done"], info["failed"]) == (2, 1)
     assert "1 failed" in res.stdout
     # the same sweep again: a numerics failure of the same inputs and code would recur, so it is reused too
-    again = sweep_cli("sweep", SMALL_SPEC, "--set", "actuator.a=0.04", "--grid", f"actuator.cam.k_c=15000,{FAIL_K_C:g},20000",
+    again = sweep_cli("sweep", *runs_flag, SMALL_SPEC, "--set", "actuator.a=0.04", "--grid", f"actuator.cam.k_c=15000,{FAIL_K_C:g},20000",
                       "--workers", "1", "--out", out, "-q", "--no-sweep-figures", "--registry", REGISTRY)
     assert again.code == 1 and list((out / "sweeps").iterdir()) == [d]
     assert (f"sweep {d.name}: unchanged, reused (3 points, nothing ran; 1 failed in the numerics and would fail again: "

@@ -173,6 +173,13 @@ def test_selection_is_printed_stored_and_correct(small_sweep):
     info = json.loads((d / "sweep.json").read_text())
     assert info["selection"]["point"] == sel["point"] and info["best"] == "k_total_min=min"
     assert info["plotted"] == ["analytic.k_total_min", "analytic.q_m0_analytic"]
+    # the points kept no run folder; the chosen design was run once more as a tracked run, with its figures
+    assert [p.name for p in published(out)] == [sel["run_id"]] and set(t.run_id) == {"", sel["run_id"]}
+    chosen = out / sel["run_id"]
+    assert (chosen / "report.html").is_file() and (chosen / "analytic" / "figures" / "analytic_stiffness.png").is_file()
+    m = store.read_metrics(chosen / "metrics.parquet")
+    for r in m.itertuples():  # the run computed what the point had: its row holds the run's metrics, exactly
+        assert best[f"{r.stage}.{r.metric}"] == r.value
 
 
 def test_figures_are_written(small_sweep):
@@ -191,13 +198,20 @@ def test_figures_are_written(small_sweep):
     ]
 
 
-def test_sweeps_lists_and_points_diff(small_sweep, sweep_cli, cli):
+def test_sweeps_lists_and_points_diff(small_sweep, sweep_cli, cli, tmp_path):
     out, _ = small_sweep
     listing = sweep_cli("sweeps", "--out", out)
     [d] = sweep_dirs(out)
     assert listing.code == 0 and d.name in listing.stdout and "complete" in listing.stdout
+    # --runs: every point a tracked run, so two points can be diffed
+    out = tmp_path / "runs"
+    res = sweep_cli("sweep", SMALL_SPEC, "--runs", "--grid", "actuator.cam.k_c=16000,28000", "--grid", "actuator.a=0.025,0.035",
+                    "--workers", "1", "--out", out, "-q", "--no-sweep-figures")
+    assert res.code == 0, res.stderr
+    [d] = sweep_dirs(out)
     t = store.read_table(d / "sweep.parquet").frame
-    res = cli("diff", t.run_id[0], t.run_id[11], "--out", out, "--format", "json")
+    assert len(published(out)) == 4 and set(t.run_id) == {p.name for p in published(out)}
+    res = cli("diff", t.run_id[0], t.run_id[3], "--out", out, "--format", "json")
     assert res.code == 0, res.stderr
     diff = json.loads(res.stdout)
     assert "analytic.k_II1" in {m["metric"] for m in diff["metrics"]}  # k_c changed between them (diff names are stage-qualified)
@@ -237,10 +251,54 @@ def test_a_bare_name_two_stages_write_exits_2_naming_both(tmp_path, sweep_cli):
 # Resume after SIGKILL
 
 
+def test_killed_sweep_without_run_folders_resumes_from_its_point_log(tmp_path, sweep_cli):
+    """The default sweep killed mid-way: every point logged in points.jsonl before the kill stands for itself."""
+    out = tmp_path / "runs"
+    # points without run folders take ~30 ms: enough of them that the kill comes before the end
+    args = ["sweep", str(SMALL_SPEC), "--grid", "actuator.cam.k_c=15000:30000:40", "--grid", "actuator.a=0.02,0.025,0.03",
+            "--workers", "1", "--out", str(out), "-q", "--no-sweep-figures"]
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pnsa_cli.cli", *args], cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+    )
+
+    def logged() -> list:
+        return [r for d in sweep_dirs(out) for r in store.read_json_lines(d / "points.jsonl")]
+
+    try:
+        deadline = time.monotonic() + 60
+        while len(logged()) < 4:
+            assert proc.poll() is None, f"sweep ended before it could be killed: {proc.stderr.read().decode()}"
+            assert time.monotonic() < deadline, "sweep too slow to reach 4 points"
+            time.sleep(0.005)
+        still_running = proc.poll() is None
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.stderr.close()
+    assert still_running
+    before = {r["index"] for r in logged()}
+    assert 4 <= len(before) < 120
+    [d] = sweep_dirs(out)
+    assert json.loads((d / "sweep.json").read_text())["status"] == "running"  # SIGKILL: nobody could update it
+    res = sweep_cli(*args)  # the same command again
+    assert res.code == 0, res.stderr
+    assert sweep_dirs(out) == [d]  # resumed into the same folder
+    info = json.loads((d / "sweep.json").read_text())
+    assert info["status"] == "complete" and len(info["attempts"]) == 2 and info["done"] == 120
+    assert info["reused"] == len(before) and published(out) == []
+    t = store.read_table(d / "sweep.parquet").frame
+    assert set(t.point[t.reused]) == before and (t.status == "complete").all()
+    assert sorted(r["index"] for r in logged()) == list(range(120))  # each point once: none ran twice
+
+
 def test_killed_sweep_resumes_without_recomputing_completed_points(tmp_path, sweep_cli):
     out = tmp_path / "runs"
     args = [
         "sweep",
+        "--runs",
         str(SMALL_SPEC),
         "--grid",
         "actuator.cam.k_c=15000:30000:4",
@@ -318,7 +376,7 @@ def test_dask_local_cluster_from_the_command_line(tmp_path, sweep_cli):
     [d] = sweep_dirs(out)
     info = json.loads((d / "sweep.json").read_text())
     assert info["attempts"][0]["executor"] == {"kind": "dask", "scheduler": "local", "workers": 2, "processes": True}
-    assert info["done"] == 2 and len(published(out)) == 2
+    assert info["done"] == 2 and published(out) == []  # the points came back as rows: nothing on the workers' disk
 
 
 def done_points(out: Path) -> int:

@@ -31,7 +31,7 @@ def _run(out, *args):
 
 
 def _sweep(out, *grid):
-    r = run_main("sweep", SMALL_SPEC, *(a for g in grid for a in ("--grid", g)), "--workers", "1", "--out", out, "-q",
+    r = run_main("sweep", "--runs", SMALL_SPEC, *(a for g in grid for a in ("--grid", g)), "--workers", "1", "--out", out, "-q",
                  "--no-sweep-figures", "--registry", REGISTRY)
     assert r.code == 0, r.stderr
     return runs.list_sweep_dirs(out)[-1]
@@ -118,7 +118,7 @@ def test_rm_of_a_sweep_point_marks_it_removed_and_a_rerun_computes_only_it(folde
     assert list(after["status"]) == ["complete", "removed"] and after["analytic.k_II1"][1] == table["analytic.k_II1"][1]
     assert json.loads((r["sweep"] / "sweep.json").read_text())["removed"] == 1
     assert "(removed)" in (r["sweep"] / "report.html").read_text()  # the page was rebuilt
-    again = run_main("sweep", SMALL_SPEC, "--grid", "actuator.cam.k_c=21000,23000", "--workers", "1", "--out", out, "-q",
+    again = run_main("sweep", "--runs", SMALL_SPEC, "--grid", "actuator.cam.k_c=21000,23000", "--workers", "1", "--out", out, "-q",
                      "--no-sweep-figures", "--registry", REGISTRY)
     assert again.code == 0, again.stderr
     assert f"sweep {r['sweep'].name}: finished in its earlier folder, 2 points: 2 done, 0 failed, 0 cached, 1 reused" in again.stdout

@@ -79,6 +79,11 @@ def test_show_resolves_references_and_errors_exit_1(paper_runs, ordered):
     assert bad.code == 1 and bad.err_lines == [f"error: latest~9: only 4 run(s) in {out}"]
     amb = run_main("show", "2", "--out", out)
     assert amb.code == 2 and amb.err_lines[0].startswith("2: ambiguous, matches 4 runs: ")
+    # an empty reference (an empty run_id cell of a sweep table) names no run, not every run nor the current folder
+    for ref in ("", " "):
+        empty = run_main("diff", ref, ordered[0].name, "--out", out)
+        assert empty.code == 2 and empty.err_lines == [
+            "run: empty run reference: give a run id, a unique prefix of one, latest[~N] or a run folder"], empty.stderr
 
 
 def test_runs_table_lists_every_run_with_key_metrics(paper_runs, ordered):

@@ -55,7 +55,7 @@ def judged(tmp_path_factory):
     feasible = _run(out, "--set", "actuator.cam.k_c=20000", "--set", "analytic.q_m_curves=[0.0, 0.4]")
     warned = _run(out, "--set", "actuator.cam.k_c=30000")
     after_second_of(time.time())
-    r = run_main("sweep", SMALL_SPEC, "--grid", "actuator.cam.k_c=21000,23000", "--workers", "1", "--out", out, "-q",
+    r = run_main("sweep", "--runs", SMALL_SPEC, "--grid", "actuator.cam.k_c=21000,23000", "--workers", "1", "--out", out, "-q",
                  "--no-sweep-figures", "--registry", REGISTRY)
     assert r.code == 0, r.stderr
     return {"out": out, "old": old, "infeasible": infeasible, "feasible": feasible, "warned": warned}

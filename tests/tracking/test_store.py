@@ -256,3 +256,20 @@ def test_run_files_follow_the_umask(paper_runs):
     wanted = 0o666 & ~old  # what open(path, "w") would create
     modes = {p.name: stat.S_IMODE(p.stat().st_mode) for p in paper_runs.base.iterdir() if p.is_file()}
     assert modes == dict.fromkeys(modes, wanted)
+
+
+
+def test_json_line_log_appends_and_skips_a_torn_last_line(tmp_path):
+    """points.jsonl of a sweep: a line per point; a process killed mid-line leaves a torn last line, which is
+    skipped, and the next point's line still reads."""
+    from pnsa_cli.tracking import store
+
+    log = tmp_path / "sub" / "points.jsonl"
+    assert store.read_json_lines(log) == []
+    store.append_json_line(log, {"index": 0, "x": 1.5})
+    store.append_json_line(log, {"index": 1, "keys": {"a": "k"}})
+    with open(log, "a", encoding="utf-8") as fh:
+        fh.write('{"index": 2, "x"')  # killed here
+    assert store.read_json_lines(log) == [{"index": 0, "x": 1.5}, {"index": 1, "keys": {"a": "k"}}]
+    store.append_json_line(log, {"index": 3})
+    assert store.read_json_lines(log) == [{"index": 0, "x": 1.5}, {"index": 1, "keys": {"a": "k"}}, {"index": 3}]
