@@ -2,7 +2,9 @@
 
 1. Scaling (issue 16, target 3: the 2-worker efficiency >= 0.9 of the bare two-process ceiling; issue 8's
    1.8x speedup is retired, the ceiling being 1.5-1.7x on this VM): specs/sweeps/pnsa-analytic.yaml swept
-   over 8 values of actuator.cam.k_c, every point a cache miss (a fresh runs folder each time), run in
+   over 64 values of actuator.cam.k_c with this tree's default points (computed in memory, no run folder:
+   ~25 ms each), and once more over 8 values with every point a run folder (--runs, reported, not judged),
+   every point a cache miss (a fresh runs folder each time), run in
    ROUNDS interleaved rounds of three, so that the machine's drift (this is a shared VM whose speed
    moves by 20 % from minute to minute) falls on all three alike:
    - serial: the sweep in-process (1 worker);
@@ -17,30 +19,32 @@
    pure-Python counting loop on the other vCPU, and times that loop on two processes: on a machine
    whose vCPUs are two free cores the slowdown is ~1 and the loop scales ~2.
    Sweep figures are off (they are drawn in the parent after the points, the same for all three);
-   points run with this tree's default, no per-point figures.
+   no per-point figures.
 2. Versus the baseline (issue 16, target 3: an 8-point sweep at one worker >= 3x faster than commit
    3004e53): `pnsa sweep specs/sweeps/pnsa-analytic.yaml --grid <the 8 k_c values> --workers 1 --out
    <fresh folder> --quiet`, each side's CLI in a fresh interpreter (bench/baseline.py: run_python for the
    baseline worktree, run_current for this tree), baseline and this tree alternating, BASELINE_ROUNDS
-   rounds, the fastest of each side kept. Each side runs with its defaults: the baseline draws every
-   point's stage figures (it had no way not to), this tree does not (`pnsa sweep --figures` asks for
-   them); both draw the sweep's own figures and page. Timed: the command (after both sides have
+   rounds, the fastest of each side kept. Each side runs with its defaults: the baseline makes every
+   point a run folder and draws its stage figures (it had no way not to), this tree computes the points
+   in memory (`--runs` keeps run folders, `--figures` draws them too); both draw the sweep's own figures
+   and page. This tree with `--runs` is timed beside them (reported, not judged). Timed: the command (after both sides have
    imported the CLI and the sweep and runner modules, `start_s`), and the whole process from the outside.
    The target is judged on the command; the process time (with interpreter and import start-up, what a
    user waits for) is reported beside it.
 3. The per-point split (issue 16, target 3: per-point time >= 80 % numerics), from the same runs: of
    each point's wall time (the sweep table's `seconds`, run_point in its worker), the stage functions'
    time (every Stage.run wrapped in a timer by the snippet: the numerics alone) against the rest, and,
-   from the point's manifest.json, the stages' `numerics_seconds` (the stage function plus writing its
-   tables to the cache and copying them into the run folder) and the run's `seconds`. The median
+   for a point with a run folder, from its manifest.json, the stages' `numerics_seconds` (the stage
+   function plus writing its tables to the cache and copying them into the run folder) and the run's
+   `seconds`; for a point without, the stage seconds its points.jsonl line records. The median
    fraction over the points of this tree's fastest round is judged (stage functions / point wall).
 4. Executor overhead: the same 16 points as cache hits (the cheapest possible point, so the
    executor's own cost shows), on the 2-worker process pool and on a 2-worker Dask LocalCluster
    (worker processes). Overhead per point = (Dask time - pool time) / 16; start-up of the pool and
    of the cluster are reported separately.
 
-`--quick` (a check that the script works, not a measurement): 2 points instead of 8, 4 instead of 16, one
-round of each; the JSON then says "quick": true.
+`--quick` (a check that the script works, not a measurement): 2 points instead of 8, 4 instead of 16 and 64,
+one round of each; the JSON then says "quick": true.
 
 Results go to bench/results/sweep.json.  Run: .venv/bin/python bench/bench_sweep.py [--quick]
 """
@@ -79,6 +83,10 @@ SPEC = ROOT / "specs" / "sweeps" / "pnsa-analytic.yaml"  # the paper PNSA, analy
 SPEC_REL = "specs/sweeps/pnsa-analytic.yaml"  # the same file in each tree (identical at 3004e53)
 POINTS = 2 if QUICK else 8
 SCALING_GRID = f"actuator.cam.k_c=16000:30000:{POINTS}"
+# points without run folders (the default) take ~25 ms: the scaling of those is measured on 64 of them, so that
+# the pool's start-up and the parent's per-point work are weighed against enough numerics to mean something
+ROW_POINTS = 4 if QUICK else 64
+ROW_GRID = f"actuator.cam.k_c=16000:30000:{ROW_POINTS}"
 OVERHEAD_POINTS = 4 if QUICK else 16
 OVERHEAD_GRID = f"actuator.cam.k_c=16000:31000:{OVERHEAD_POINTS}"
 ROUNDS = 1 if QUICK else 3
@@ -98,12 +106,12 @@ def sweep(grid: str, name: str = "bench"):
     return prepare(definition)
 
 
-def timed(prepared, out: Path, executor) -> tuple[float, float, object]:
+def timed(prepared, out: Path, executor, point_runs: bool = False) -> tuple[float, float, object]:
     """(start-up seconds, sweep seconds, result) of one sweep on an executor."""
     t0 = time.perf_counter()
     with executor as ex:
         t1 = time.perf_counter()
-        result = run_sweep(prepared, out, ex, figures=False)
+        result = run_sweep(prepared, out, ex, figures=False, point_runs=point_runs)
         t2 = time.perf_counter()
     return t1 - t0, t2 - t1, result
 
@@ -115,12 +123,12 @@ def _bare_worker(tasks: list[PointTask], results) -> None:
     results.put([r.seconds if r.status == "complete" else None for r in done])
 
 
-def bare(prepared, out: Path) -> tuple[float, list[float]]:
+def bare(prepared, out: Path, point_runs: bool = False) -> tuple[float, list[float]]:
     """(wall seconds, point seconds) of the points split between two plain forked processes."""
     import multiprocessing as mp
 
     ctx = mp.get_context("fork")
-    tasks = [PointTask(i, d, str(out), f"bench-p{i}", str(SPEC)) for i, d in enumerate(prepared.data)]
+    tasks = [PointTask(i, d, str(out), f"bench-p{i}", str(SPEC), run_folder=point_runs) for i, d in enumerate(prepared.data)]
     results = ctx.Queue()
     t0 = time.perf_counter()
     procs = [ctx.Process(target=_bare_worker, args=(tasks[k::2], results)) for k in range(2)]
@@ -141,22 +149,22 @@ def bare(prepared, out: Path) -> tuple[float, list[float]]:
     return wall, seconds
 
 
-def scaling_round(prepared, reverse: bool) -> dict[str, float]:
+def scaling_round(prepared, reverse: bool, point_runs: bool = False) -> dict[str, float]:
     """One round: serial sweep, 2-worker pool sweep, bare 2-process ceiling, each on fresh folders
     (in the reverse order every other round, so a drift of the machine's speed favours none)."""
     with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b, tempfile.TemporaryDirectory() as c:
         jobs = {
-            "serial": lambda: timed(prepared, Path(a), InProcessExecutor()),
-            "pool": lambda: timed(prepared, Path(b), ProcessPoolExecutor(2)),
-            "bare": lambda: bare(prepared, Path(c)),
+            "serial": lambda: timed(prepared, Path(a), InProcessExecutor(), point_runs),
+            "pool": lambda: timed(prepared, Path(b), ProcessPoolExecutor(2), point_runs),
+            "bare": lambda: bare(prepared, Path(c), point_runs),
         }
         got = {name: jobs[name]() for name in (reversed(list(jobs)) if reverse else jobs)}
     _, serial, r1 = got["serial"]
     pool_start, pool, r2 = got["pool"]
     bare_wall, bare_seconds = got["bare"]
     for r in (r1, r2):
-        if r.counts.done != POINTS or r.counts.cached != 0:
-            raise RuntimeError(f"benchmark sweep did not compute {POINTS} points: {r.counts}")
+        if r.counts.done != len(prepared.points) or r.counts.cached != 0:
+            raise RuntimeError(f"benchmark sweep did not compute {len(prepared.points)} points: {r.counts}")
     serial_point = float(r1.table["seconds"].mean())
     return {
         "serial_s": round(serial, 3),
@@ -257,7 +265,7 @@ if isinstance(graph.STAGES, list):  # the baseline: a list (and a dict by name) 
 else:  # this tree: a tuple the sweep looks up by name ("pnsa_cli.pipeline.graph:STAGES") when it runs
     graph.STAGES = tuple(wrapped)
 start_s = time.perf_counter() - t_process
-sys.argv = ["pnsa", "sweep", SPEC, "--grid", GRID, "--workers", "1", "--out", OUT, "--quiet"]
+sys.argv = ["pnsa", "sweep", SPEC, "--grid", GRID, "--workers", "1", "--out", OUT, "--quiet", *EXTRA]
 t0 = time.perf_counter()
 pnsa_cli.cli.main()
 command_s = time.perf_counter() - t0
@@ -265,21 +273,39 @@ command_s = time.perf_counter() - t0
 (table_path,) = glob.glob(os.path.join(OUT, "sweeps", "*", "sweep.parquet"))
 table = pd.read_parquet(table_path)
 points, k = [], 0
+# this tree: points without run folders, logged in points.jsonl (the stage seconds evaluate_spec measured)
+logged = {}
+log_path = os.path.join(os.path.dirname(table_path), "points.jsonl")
+if os.path.exists(log_path):
+    for line in open(log_path):
+        rec = json.loads(line)
+        logged[rec["index"]] = rec
+nan = float("nan")
 for row in table.itertuples():
     assert row.status == "complete", row
-    man = json.load(open(os.path.join(OUT, row.run_id, "manifest.json")))
-    names = list(man["stages"])
+    if row.run_id:  # a point with its run folder (the baseline's only kind)
+        man = json.load(open(os.path.join(OUT, row.run_id, "manifest.json")))
+        names = list(man["stages"])
+        run_s = man["seconds"]
+        stages_s = sum(s["seconds"] for s in man["stages"].values())
+        stages_numerics_s = sum(s.get("numerics_seconds", nan) for s in man["stages"].values())
+    else:
+        names = list(logged[int(row.point)]["stage_seconds"])
+        run_s = nan
+        stages_s = stages_numerics_s = sum(logged[int(row.point)]["stage_seconds"].values())
     functions = STAGE_S[k:k + len(names)]
     k += len(names)
     assert [n for n, _ in functions] == names, (functions, names)
     points.append({
         "point": int(row.point),
+        "run_folder": bool(row.run_id),
         "wall_s": float(row.seconds),  # run_point in its worker: the point's wall time
-        "run_s": man["seconds"],  # the runner's own clock (from its run folder's set-up to the report)
+        "run_s": run_s,  # the runner's own clock (from its run folder's set-up to the report); none without a folder
         "stage_functions_s": sum(t for _, t in functions),  # numerics alone
-        "stages_s": sum(s["seconds"] for s in man["stages"].values()),  # with cache writes and figures
+        # with cache writes and figures (a run folder), or with the cache lookup (without)
+        "stages_s": stages_s,
         # this tree only: the stage function with its tables written to the cache and copied into the run
-        "stages_numerics_s": sum(s.get("numerics_seconds", float("nan")) for s in man["stages"].values()),
+        "stages_numerics_s": stages_numerics_s,
     })
 assert k == len(STAGE_S), (k, len(STAGE_S))
 pngs = glob.glob(os.path.join(OUT, "*", "*", "figures", "*.png")) + glob.glob(os.path.join(OUT, "*", "*", "*.png"))
@@ -293,9 +319,11 @@ print(json.dumps({
 
 def cli_sweep(side: str) -> dict:
     """One `pnsa sweep` at one worker in a fresh process on a fresh runs folder: the snippet's figures and
-    the whole process's wall time (interpreter start-up included) as the parent sees it."""
+    the whole process's wall time (interpreter start-up included) as the parent sees it. side: "baseline",
+    "current" (this tree's default: points without run folders) or "runs" (this tree with --runs)."""
+    extra = ["--runs"] if side == "runs" else []
     with tempfile.TemporaryDirectory() as tmp:
-        code = f"SPEC, GRID, OUT = {SPEC_REL!r}, {SCALING_GRID!r}, {tmp!r}\n" + SWEEP_CLI
+        code = f"SPEC, GRID, OUT, EXTRA = {SPEC_REL!r}, {SCALING_GRID!r}, {tmp!r}, {extra!r}\n" + SWEEP_CLI
         run = baseline.run_python if side == "baseline" else baseline.run_current
         t0 = time.perf_counter()
         got = run(code, timeout=CLI_TIMEOUT_S)
@@ -312,16 +340,23 @@ def split(points: list[dict]) -> dict:
     def med(f) -> float:
         return round(statistics.median(f(p) for p in points), 4)
 
+    folders = all(p["run_folder"] for p in points)
     out = {
+        "run_folders": folders,
         "wall_s": med(lambda p: p["wall_s"]),
         "stage_functions_s": med(lambda p: p["stage_functions_s"]),
         "stages_besides_functions_s": med(lambda p: p["stages_s"] - p["stage_functions_s"]),
-        "stage_storage_s": med(lambda p: p["stages_numerics_s"] - p["stage_functions_s"]),
-        "run_bookkeeping_s": med(lambda p: p["run_s"] - p["stages_s"]),
-        "outside_run_clock_s": med(lambda p: p["wall_s"] - p["run_s"]),
         "numerics_fraction_median": med(lambda p: p["stage_functions_s"] / p["wall_s"]),
         "manifest_numerics_fraction_median": med(lambda p: p["stages_numerics_s"] / p["wall_s"]),
     }
+    if folders:
+        out |= {
+            "stage_storage_s": med(lambda p: p["stages_numerics_s"] - p["stage_functions_s"]),
+            "run_bookkeeping_s": med(lambda p: p["run_s"] - p["stages_s"]),
+            "outside_run_clock_s": med(lambda p: p["wall_s"] - p["run_s"]),
+        }
+    else:  # a point computed in memory: the rest is the spec's parse, the stage keys and the result's assembly
+        out["outside_stages_s"] = med(lambda p: p["wall_s"] - p["stages_s"])
     # the baseline's manifests have no numerics_seconds (its stage seconds include the figures)
     return {k: v for k, v in out.items() if v == v}
 
@@ -329,15 +364,16 @@ def split(points: list[dict]) -> dict:
 def versus_baseline() -> dict:
     """The 8-point sweep at one worker, baseline and this tree alternating; the fastest round of each."""
     baseline.ensure()
-    rounds: dict[str, list[dict]] = {"baseline": [], "current": []}
+    rounds: dict[str, list[dict]] = {"baseline": [], "current": [], "runs": []}
     for k in range(BASELINE_ROUNDS):
-        for side in ("baseline", "current") if k % 2 == 0 else ("current", "baseline"):
+        for side in ("baseline", "current", "runs") if k % 2 == 0 else ("runs", "current", "baseline"):
             rounds[side].append(cli_sweep(side))
             r = rounds[side][-1]
             print(f"  {side:>8} round {k + 1}/{BASELINE_ROUNDS}: command {r['command_s']:.2f} s (process {r['process_s']:.2f} s, "
                   f"start-up {r['start_s']:.2f} s), points {r['points_s']:.2f} s, {r['point_figures']} point figures", flush=True)
     old = min(rounds["baseline"], key=lambda r: r["command_s"])
     new = min(rounds["current"], key=lambda r: r["command_s"])
+    with_runs = min(rounds["runs"], key=lambda r: r["command_s"])
     ratio = old["command_s"] / new["command_s"]
     new_split = split(new["points"])
 
@@ -357,7 +393,9 @@ def versus_baseline() -> dict:
         "Fastest round (by command_s) of each side.",
         "baseline": side(old, "baseline"),
         "current": side(new, "current"),
+        "current_with_runs": side(with_runs, "runs"),
         "ratio": round(ratio, 3),
+        "ratio_with_runs": round(old["command_s"] / with_runs["command_s"], 3),
         "ratio_process": round(old["process_s"] / new["process_s"], 3),
         "ratio_points": round(old["points_s"] / new["points_s"], 3),
         "target_ratio": TARGET_RATIO,
@@ -374,6 +412,7 @@ def versus_baseline() -> dict:
             "numerics_fraction = stage functions / wall (judged); manifest_numerics_fraction = the stages' "
             "numerics_seconds / wall.",
             "current": new_split,
+            "current_with_runs": split(with_runs["points"]),
             "baseline": split(old["points"]),
             "target_numerics_fraction": TARGET_NUMERICS,
             "meets_target": new_split["numerics_fraction_median"] >= TARGET_NUMERICS,
@@ -383,7 +422,7 @@ def versus_baseline() -> dict:
 
 
 def main() -> None:
-    scaling = sweep(SCALING_GRID)
+    scaling = sweep(ROW_GRID)  # the default sweep: points without run folders
     probe = interference(scaling)
     print(
         f"  a point runs {probe['slowdown_beside_counting_loop']:.2f}x slower beside a counting loop, which itself "
@@ -404,6 +443,11 @@ def main() -> None:
         return round(statistics.median(r[key] for r in rounds), 3)
 
     efficiency = median("efficiency")
+    with_runs = sweep(SCALING_GRID)  # the same with --runs, as before: 8 points, each a run folder
+    runs_rounds = [scaling_round(with_runs, reverse=bool(k % 2), point_runs=True) for k in range(ROUNDS)]
+    runs_efficiency = round(statistics.median(r["efficiency"] for r in runs_rounds), 3)
+    shown = ", ".join(f"{r['efficiency']:.2f}" for r in runs_rounds)
+    print(f"  with --runs ({POINTS} points): efficiency {runs_efficiency:.2f} (rounds: {shown})", flush=True)
     versus = versus_baseline()
     v, sp = versus, versus["split"]["current"]
     print(
@@ -418,8 +462,8 @@ def main() -> None:
     n = OVERHEAD_POINTS
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        with InProcessExecutor() as ex:  # fill the cache
-            run_sweep(sweep(OVERHEAD_GRID, "bench-fill"), out, ex, figures=False)
+        with InProcessExecutor() as ex:  # fill the cache (only points with run folders write entries)
+            run_sweep(sweep(OVERHEAD_GRID, "bench-fill"), out, ex, figures=False, point_runs=True)
         # each timed sweep under a name of its own: a rerun of the same sweep would reuse its points
         # and run nothing, while this measures a point run from the cache
         _, pool_hits, rp = timed(sweep(OVERHEAD_GRID, "bench-pool"), out, ProcessPoolExecutor(2))
@@ -434,8 +478,9 @@ def main() -> None:
         "cpu_count": os.cpu_count(),
         "load_average_1min": os.getloadavg()[0],
         "scaling": {
-            "grid": SCALING_GRID,
-            "points": POINTS,
+            "grid": ROW_GRID,
+            "points": ROW_POINTS,
+            "point_runs": False,
             "rounds": rounds,
             "speedup_median": median("speedup"),
             "ceiling_median": median("ceiling"),
@@ -448,13 +493,25 @@ def main() -> None:
             "note": "speedup = serial / pool; ceiling = serial / two bare forked processes running the same points; "
             "efficiency = bare / pool = speedup / ceiling (issue 16 target: >= 0.9); point_slowdown = mean point "
             "time in the bare processes / serially. The 1.8x speedup of issue 8 is retired (issue 16): the bare "
-            "ceiling itself is 1.5-1.7x on this VM. Points without their stage figures (this tree's default).",
+            "ceiling itself is 1.5-1.7x on this VM. This tree's default points: computed in memory, no run "
+            "folder, no figures (the bare processes run the same run_point).",
+        },
+        "scaling_with_runs": {
+            "grid": SCALING_GRID,
+            "points": POINTS,
+            "point_runs": True,
+            "rounds": runs_rounds,
+            "efficiency_median": runs_efficiency,
+            "speedup_median": round(statistics.median(r["speedup"] for r in runs_rounds), 3),
+            "ceiling_median": round(statistics.median(r["ceiling"] for r in runs_rounds), 3),
+            "note": "the same measurement with every point a run folder (pnsa sweep --runs), reported, not judged",
         },
         "versus_baseline": versus,
         "executor_overhead": {
             "grid": OVERHEAD_GRID,
             "points": n,
-            "note": "cache-hit points; per-point overhead = (dask - pool) / points",
+            "note": "cache-hit points (computed in memory, their stages read from the cache a sweep with --runs filled); "
+        "per-point overhead = (dask - pool) / points",
             "pool_2_workers_s": round(pool_hits, 3),
             "dask_local_2_workers_s": round(dask_hits, 3),
             "dask_cluster_start_s": round(dask_start, 3),
@@ -467,7 +524,7 @@ def main() -> None:
     store.write_json(path, result)
     s, o = result["scaling"], result["executor_overhead"]
     print(
-        f"{POINTS}-point sweep, median of {ROUNDS} rounds: 2-worker efficiency {s['efficiency_median']:.2f} of the bare "
+        f"{ROW_POINTS}-point sweep, median of {ROUNDS} rounds: 2-worker efficiency {s['efficiency_median']:.2f} of the bare "
         f"ceiling (target >= {TARGET_EFFICIENCY}; speedup {s['speedup_median']:.2f}x, two bare processes reach "
         f"{s['ceiling_median']:.2f}x); a point runs {s['point_slowdown_median']:.2f}x slower while the other vCPU "
         f"runs one; vs baseline {v['ratio']:.2f}x (target >= {TARGET_RATIO}x), numerics {sp['numerics_fraction_median']:.2f} "

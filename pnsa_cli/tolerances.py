@@ -303,8 +303,9 @@ SWEEP_MAX_POINTS = 10_000
 # the same spec hash and cache key. 15 digits changes a value by < 5e-16 relative (below a double's
 # spacing for most values), far below any physical tolerance.
 SWEEP_VALUE_SIG_DIGITS = 15
-# sweep.parquet is rewritten at most once per this many seconds while points complete (and always
-# at the end or on interruption), so a long sweep can be inspected without O(N^2) rewriting.
+# sweep.parquet and sweep.json's counts are rewritten at most once per this many seconds while points
+# complete (and always at the end or on interruption), so a long sweep can be inspected without O(N^2)
+# rewriting; each point's own record (its points.jsonl line or its run folder) is written as it finishes.
 SWEEP_TABLE_FLUSH_S = 1.0
 # Seconds to wait for a Dask scheduler to answer before the sweep fails with a one-line error.
 SWEEP_DASK_CONNECT_TIMEOUT_S = 30

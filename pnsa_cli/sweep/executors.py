@@ -87,7 +87,9 @@ class PointResult:
     stage_seconds: dict[str, float] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+        # shallow: the fields are plain values, tuples of plain values and flat dicts (asdict's deep copy
+        # is most of the sweep parent's work per point)
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> PointResult:

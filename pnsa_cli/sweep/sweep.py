@@ -517,12 +517,14 @@ def run_sweep(
                 counts.cached += int(result.cached)
             else:
                 counts.failed += 1
-            write_info()
             if provisional and result.status == "complete":
                 _recheck_names(prepared, result, provisional)
                 provisional = []
+            # the table and the counts in sweep.json at most once a second (points.jsonl and the run
+            # folders are the record of each point): the parent's work per point stays small beside a point's
             if time.perf_counter() - last_flush > SWEEP_TABLE_FLUSH_S:
                 flush()
+                write_info()
                 last_flush = time.perf_counter()
             if progress:
                 progress(counts)

@@ -230,8 +230,12 @@ def append_json_line(path: str | Path, data: Any) -> None:
     path = Path(path)
     line = (json.dumps(data, separators=(",", ":"), default=_json_default) + "\n").encode("utf-8")
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with open(path, "ab+") as fh:
+        try:
+            fh = open(path, "ab+")
+        except FileNotFoundError:  # the first line of a log in a folder not made yet
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fh = open(path, "ab+")
+        with fh:
             if fh.tell() > 0:
                 fh.seek(-1, os.SEEK_END)
                 if fh.read(1) != b"\n":

@@ -379,10 +379,9 @@ def test_dask_local_cluster_from_the_command_line(tmp_path, sweep_cli):
     assert info["done"] == 2 and published(out) == []  # the points came back as rows: nothing on the workers' disk
 
 
-def done_points(out: Path) -> int:
-    """Points the sweep has recorded as done (sweep.json is replaced atomically, so it is always whole)."""
-    files = [d / "sweep.json" for d in sweep_dirs(out) if (d / "sweep.json").is_file()]
-    return json.loads(files[0].read_text())["done"] if files else 0
+def logged_points(out: Path) -> int:
+    """Points the sweep has logged in points.jsonl (a line per point, as it finishes)."""
+    return sum(len(store.read_json_lines(d / "points.jsonl")) for d in sweep_dirs(out))
 
 
 def test_ctrl_c_on_the_pool_marks_the_sweep_interrupted(tmp_path):
@@ -392,7 +391,7 @@ def test_ctrl_c_on_the_pool_marks_the_sweep_interrupted(tmp_path):
         "sweep",
         str(SMALL_SPEC),
         "--grid",
-        "actuator.cam.k_c=15000:30000:16",
+        "actuator.cam.k_c=15000:30000:400",  # ~25 ms a point: seconds of work, so that Ctrl-C comes mid-way
         "--workers",
         "2",
         "--out",
@@ -411,9 +410,9 @@ def test_ctrl_c_on_the_pool_marks_the_sweep_interrupted(tmp_path):
     )
     try:
         deadline = time.monotonic() + 60
-        while done_points(out) < 2:
+        while logged_points(out) < 2:
             assert proc.poll() is None and time.monotonic() < deadline, "sweep ended or stalled before Ctrl-C"
-            time.sleep(0.02)
+            time.sleep(0.005)
         proc.send_signal(signal.SIGINT)
         _, stderr = proc.communicate(timeout=30)
     finally:
@@ -424,4 +423,5 @@ def test_ctrl_c_on_the_pool_marks_the_sweep_interrupted(tmp_path):
     [d] = sweep_dirs(out)
     info = json.loads((d / "sweep.json").read_text())
     assert info["status"] == "interrupted" and info["attempts"][0]["status"] == "interrupted"
-    assert 2 <= info["done"] < 16 and info["pending"] == 16 - info["done"]
+    assert 2 <= info["done"] < 400 and info["pending"] == 400 - info["done"]
+    assert info["done"] == logged_points(out)  # written on Ctrl-C: every point that finished is counted
