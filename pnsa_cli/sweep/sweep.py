@@ -24,8 +24,8 @@ an ordinary run, so the design picked has its report (and figures) whichever way
 Running a sweep again finds the latest sweep folder of the same name and definition (spec data and
 grid). A point is *reused* when a run of that very point, or its line in points.jsonl (the same
 stage cache keys, so the same spec values and code), completed for that sweep, or failed in the
-numerics after the stages before ran with those keys: nothing runs for it. An unfinished sweep (Ctrl-C, SIGKILL, a crash) resumes in
-its folder, the points that had finished reused. A finished one whose completed points are all
+numerics after the stages before ran with those keys: nothing runs for it. An unfinished sweep
+(Ctrl-C, SIGKILL, a crash) resumes in its folder, the points that had finished reused. A finished one whose completed points are all
 current is reused in place ("unchanged and complete", or with the points `pnsa rm` removed run
 again); if the code changed since, the sweep starts a new folder, and the old one stays as the
 record of what the old code gave.
