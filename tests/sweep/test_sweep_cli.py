@@ -251,26 +251,18 @@ def test_a_bare_name_two_stages_write_exits_2_naming_both(tmp_path, sweep_cli):
 # Resume after SIGKILL
 
 
-def test_killed_sweep_without_run_folders_resumes_from_its_point_log(tmp_path, sweep_cli):
-    """The default sweep killed mid-way: every point logged in points.jsonl before the kill stands for itself."""
-    out = tmp_path / "runs"
-    # points without run folders take ~30 ms: enough of them that the kill comes before the end
-    args = ["sweep", str(SMALL_SPEC), "--grid", "actuator.cam.k_c=15000:30000:40", "--grid", "actuator.a=0.02,0.025,0.03",
-            "--workers", "1", "--out", str(out), "-q", "--no-sweep-figures"]
+def kill_once(args: list[str], ready, poll_s: float) -> bool:
+    """Run `pnsa ARGS` in a subprocess and SIGKILL it once ready() holds; True if it was still running then."""
     env = dict(os.environ, PYTHONPATH=str(REPO))
     proc = subprocess.Popen(
         [sys.executable, "-m", "pnsa_cli.cli", *args], cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
     )
-
-    def logged() -> list:
-        return [r for d in sweep_dirs(out) for r in store.read_json_lines(d / "points.jsonl")]
-
     try:
         deadline = time.monotonic() + 60
-        while len(logged()) < 4:
+        while not ready():
             assert proc.poll() is None, f"sweep ended before it could be killed: {proc.stderr.read().decode()}"
             assert time.monotonic() < deadline, "sweep too slow to reach 4 points"
-            time.sleep(0.005)
+            time.sleep(poll_s)
         still_running = proc.poll() is None
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=10)
@@ -278,7 +270,20 @@ def test_killed_sweep_without_run_folders_resumes_from_its_point_log(tmp_path, s
         if proc.poll() is None:
             proc.kill()
         proc.stderr.close()
-    assert still_running
+    return still_running
+
+
+def test_killed_sweep_without_run_folders_resumes_from_its_point_log(tmp_path, sweep_cli):
+    """The default sweep killed mid-way: every point logged in points.jsonl before the kill stands for itself."""
+    out = tmp_path / "runs"
+    # points without run folders take ~30 ms: enough of them that the kill comes before the end
+    args = ["sweep", str(SMALL_SPEC), "--grid", "actuator.cam.k_c=15000:30000:40", "--grid", "actuator.a=0.02,0.025,0.03",
+            "--workers", "1", "--out", str(out), "-q", "--no-sweep-figures"]
+
+    def logged() -> list:
+        return [r for d in sweep_dirs(out) for r in store.read_json_lines(d / "points.jsonl")]
+
+    assert kill_once(args, lambda: len(logged()) >= 4, poll_s=0.005)
     before = {r["index"] for r in logged()}
     assert 4 <= len(before) < 120
     [d] = sweep_dirs(out)
@@ -311,24 +316,7 @@ def test_killed_sweep_resumes_without_recomputing_completed_points(tmp_path, swe
         "-q",
         "--no-sweep-figures",
     ]
-    env = dict(os.environ, PYTHONPATH=str(REPO))
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "pnsa_cli.cli", *args], cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
-    )
-    try:
-        deadline = time.monotonic() + 60
-        while len(published(out)) < 4:
-            assert proc.poll() is None, f"sweep ended before it could be killed: {proc.stderr.read().decode()}"
-            assert time.monotonic() < deadline, "sweep too slow to reach 4 points"
-            time.sleep(0.02)
-        still_running = proc.poll() is None
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(timeout=10)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        proc.stderr.close()
-    assert still_running
+    assert kill_once(args, lambda: len(published(out)) >= 4, poll_s=0.02)
     before = {json.loads((d / "manifest.json").read_text())["spec_hash"] for d in published(out)}
     assert 4 <= len(before) < 12
     [d] = sweep_dirs(out)
