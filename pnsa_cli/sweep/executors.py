@@ -1,11 +1,11 @@
 """Where sweep points run: in this process, on a local process pool, or on a Dask distributed cluster.
 
-Every executor runs the same function, `run_point`, and gets back a picklable `PointResult`. By default a
-point is computed in memory (`pipeline.runner.evaluate_spec`: its metrics, checks and verdict, nothing
+Every executor runs the same function, `run_point`, and gets back a picklable `PointResult`. By default
+a point is computed in memory (`pipeline.runner.evaluate_spec`: its metrics, checks and verdict, nothing
 written), so a sweep pays for numerics; with `PointTask.run_folder` (`pnsa sweep --runs`, or per-point
-figures) it is one ordinary `run_spec` run (its own run folder, manifest and cache use) with no console. A point that
-fails (NumericsError, any exception in a stage) comes back as a failed result with its error; it
-never stops the other points. Executors yield results as points finish, so the parent process owns
+figures) it is one ordinary `run_spec` run (its own run folder, manifest and cache use) with no console.
+A point that fails (NumericsError, any exception in a stage) comes back as a failed result with its
+error; it never stops the other points. Executors yield results as points finish, so the parent process owns
 the one progress bar and the sweep folder.
 
 Process-pool workers are forked once the parent has imported pnsa (so a worker starts in
