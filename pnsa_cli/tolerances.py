@@ -138,6 +138,16 @@ TRAJ_OUTER_METHOD = "newton"
 # model of the Newton step (the gradient is exact), so this slows the last iterations from quadratic to a
 # linear rate of ~1e-7 and leaves the optimum where it is.
 TRAJ_HESSIAN_FD_STEP = 1e-7
+# Multi-start on the Newton path (trajectory/optimize.multistart): a start after the first is abandoned once,
+# after at least TRAJ_GIVE_UP_MIN_ITER iterations, TRAJ_GIVE_UP_FACTOR times its average decrease over the last
+# TRAJ_GIVE_UP_WINDOW iterations, kept up for every iteration left, would still end above the best start's cost
+# so far: it crawls in a worse basin. On the paper arm the no-spring design from the linear design's optimum
+# crawled at ~3e-3 per iteration 12 % above the best start and ran into the 300-iteration cap: half the stage's
+# time, for a start that could not win. A start that is converging (a Newton method's decrease grows or
+# collapses to the optimum) is never cut by this: only its rate matters, against the distance to the best.
+TRAJ_GIVE_UP_MIN_ITER = 20
+TRAJ_GIVE_UP_WINDOW = 10
+TRAJ_GIVE_UP_FACTOR = 10.0
 # Newton SQP on C*(X) (trajectory/sqp.py). Levenberg-Marquardt weight mu, relative to the largest diagonal entry
 # of the Hessian: it starts small (the exact Hessian is usually a good model), shrinks on good steps and grows on
 # poor ones; beyond MU_MAX the step is below rounding and the solver stops.

@@ -583,6 +583,8 @@ def _codesign_metrics(comp, robot, windows, task, constrained, co) -> list[Metri
             metrics.append(Metric(f"mean_abs_u{i + 1}_{r.design}_{r.trajectory}", float(r.mean_abs_u[i]), "Nm", "(1/T) int |u_i| dt"))
         if r.trajectory == "optimal":
             metrics.append(Metric(f"multistart_spread_{r.design}", r.spread, "N^2 m^2 s", "max - min final cost over the starts"))
+            metrics.append(Metric(f"multistart_abandoned_{r.design}", float(r.abandoned), "1",
+                                  "starts given up: they could not reach the best start's cost at their rate of decrease"))
             metrics.append(Metric(f"converged_{r.design}", float(r.converged), "bool", "SQP reported success"))
             metrics.append(Metric(f"peak_speed_{r.design}", float(np.max(r.peak_speed)), "rad/s", "largest |qd_i(t)| of the optimum"))
             if comp.v_max is not None:
@@ -654,6 +656,13 @@ def _codesign_notes(comp, rs: RobotSetup, cd) -> list[str]:
             "trajectories for all t (Bernstein control points of qd); the initial trajectory is the task's, as given."
         )
     springs = "every joint" if rs.sprung.all() else ", ".join(n for n, s in zip(names, rs.sprung, strict=True) if s) + " only"
+    abandoned = {r.design: r.abandoned for r in comp.results if r.trajectory == "optimal" and r.abandoned}
+    gave_up = [] if not abandoned else [
+        f"Multi-start: {sum(abandoned.values())} start(s) given up before converging "
+        f"({', '.join(f'{d}: {k}' for d, k in abandoned.items())}): at their rate of decrease they could not reach the best "
+        "start's cost within the iteration limit. Their final cost (and so the spread) is where they stopped; each design's "
+        "optimum is its best start."
+    ]
     return [
         f"Robot: {rs.robot.n} joints ({', '.join(names)}); parallel springs on {springs} (robot.springs). Waypoints: {rs.ik_rule}.",
         f"Spring ranges from {src}: {rng} rad; the same ranges bound the trajectory, so C*(X) stays smooth (fixed spring nodes).",
@@ -662,6 +671,7 @@ def _codesign_notes(comp, rs: RobotSetup, cd) -> list[str]:
         "lambda -> infinity limit (affine least squares).",
         f"Co-designed nonlinear springs: C = {best.C11:.4g} N^2 m^2 s against {comp.get('initial', 'none').C11:.4g} without springs on the "
         f"initial trajectory; multi-start spread {best.spread:.3g}.",
+        *gave_up,
     ]
 
 

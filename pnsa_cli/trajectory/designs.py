@@ -50,6 +50,7 @@ class DesignResult:
     stiffness -dw_i/dq_i [N m/rad] (zeros for no spring);
     converged : SLSQP success (True for the initial trajectory); message : solver message;
     start_names, final_costs, spread : multi-start labels, final C of each start [N² m² s], max - min;
+    abandoned : starts given up because they could not reach the best one's cost (their final C is where they stopped);
     peak_speed : (n,) exact max_t |qd_i(t)| [rad/s] (hermite_traj.peak_speed), bounded by (3) on optimal rows.
     """
 
@@ -77,6 +78,7 @@ class DesignResult:
     spread: float
     peak_speed: np.ndarray
     weights: np.ndarray | None = None  # (S,) quadrature weights of the report grid [s]: int f dt = weights @ f
+    abandoned: int = 0
 
 
 @dataclass(frozen=True)
@@ -150,6 +152,7 @@ def _result(
     start_names=(),
     final_costs=None,
     spread=0.0,
+    abandoned=0,
 ) -> DesignResult:
     final_costs = np.zeros(0) if final_costs is None else final_costs
     rep = cost.report(X)
@@ -179,6 +182,7 @@ def _result(
         spread=float(spread),
         peak_speed=peak_speed(X, cost.n, cost.grid),
         weights=rep.weights,
+        abandoned=int(abandoned),
     )
 
 
@@ -238,6 +242,7 @@ def compare_designs(
                 m.start_names,
                 m.final_costs,
                 m.spread,
+                sum(r.abandoned for r in m.runs),
             )
         )
     return DesignComparison(

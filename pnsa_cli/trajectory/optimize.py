@@ -32,7 +32,8 @@ class OptimizationResult:
     message : SLSQP's message; n_iter, n_fev, n_jev : iterations and cost/gradient evaluations;
     history : (n_iter,) C after each iteration [N² m² s]; C_start : C at the start point;
     violation : largest violation of the inequalities (3) at X [rad or rad/s] (0 when feasible);
-    peak_speed : (n,) exact max_t |qd_i(t)| at X [rad/s]."""
+    peak_speed : (n,) exact max_t |qd_i(t)| at X [rad/s]; abandoned : a multi-start run stopped early because
+    it could not reach another start's cost (Newton path; not converged)."""
 
     X: np.ndarray
     result: CostResult
@@ -45,6 +46,7 @@ class OptimizationResult:
     C_start: float
     violation: float
     peak_speed: np.ndarray
+    abandoned: bool = False
 
 
 def _box(L: np.ndarray, par: Parameterization, lo: np.ndarray, hi: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray]:
@@ -105,8 +107,11 @@ def optimize_trajectory(
     progress: Callable[[int, int], None] | None = None,
     v_max: np.ndarray | None = None,
     method: str | None = None,
+    incumbent: float | None = None,
 ) -> OptimizationResult:
     """Minimise C*(X) from X0 (which must satisfy the equality constraints).
+
+    incumbent (Newton path): another start's cost; the run is abandoned once it cannot reach it (sqp.hopeless).
 
     method: "newton" (trajectory/sqp.py: exact Hessian, feasible active-set SQP) or "slsqp" (scipy's SLSQP,
     dense BFGS, the reference path); None: TRAJ_OUTER_METHOD with the exact gradient, SLSQP with "fd".
@@ -125,7 +130,7 @@ def optimize_trajectory(
     A, b = trajectory_constraints(par, q_lower, q_upper, v_max)
     E = par.E
     if method == "newton":
-        return _optimize_newton(cost, par, z0, A, b, maxiter, ftol, progress)
+        return _optimize_newton(cost, par, z0, A, b, maxiter, ftol, progress, incumbent)
 
     def f(z):
         return cost.evaluate(par.X_of(z), gradient=(gradient == "exact")).C
@@ -173,7 +178,8 @@ def optimize_trajectory(
     )
 
 
-def _optimize_newton(cost: TrajectoryCost, par: Parameterization, z0, A, b, maxiter, ftol, progress) -> OptimizationResult:
+def _optimize_newton(cost: TrajectoryCost, par: Parameterization, z0, A, b, maxiter, ftol, progress,
+                     incumbent: float | None = None) -> OptimizationResult:
     E = par.E
     Es = sp.csr_matrix(E)
 
@@ -193,7 +199,7 @@ def _optimize_newton(cost: TrajectoryCost, par: Parameterization, z0, A, b, maxi
             progress(it[0], maxiter)
 
     C_start = cost.evaluate(par.X_of(z0), gradient=True).C
-    res = newton_sqp(fun, hess, z0, A, b, maxiter=int(maxiter), ftol=float(ftol), callback=cb)
+    res = newton_sqp(fun, hess, z0, A, b, maxiter=int(maxiter), ftol=float(ftol), callback=cb, incumbent=incumbent)
     X = par.X_of(res.z)
     final = cost.evaluate(X, gradient=True)
     viol = float(np.max(-(A @ res.z + b), initial=0.0))
@@ -211,14 +217,16 @@ def _optimize_newton(cost: TrajectoryCost, par: Parameterization, z0, A, b, maxi
         C_start=float(C_start),
         violation=viol,
         peak_speed=peak_speed(X, par.n_joints, par.grid),
+        abandoned=res.abandoned,
     )
 
 
 @dataclass(frozen=True)
 class MultiStartResult:
     """best : the lowest-cost OptimizationResult that keeps the bounds (3); start_names : label of each start;
-    final_costs : (n_starts,) C at each start's optimum; spread : max - min of the final costs of the runs that keep
-    the bounds (of all, if none does) [N² m² s]."""
+    final_costs : (n_starts,) C at each start's optimum (where it was abandoned, for a start that could not reach
+    the best: OptimizationResult.abandoned); spread : max - min of the final costs of the runs that keep the bounds
+    (of all, if none does) [N² m² s]."""
 
     best: OptimizationResult
     start_names: tuple[str, ...]
@@ -245,7 +253,8 @@ def multistart(
     costs: design name -> TrajectoryCost; ranges: design name -> (q_lower, q_upper) [rad] for its trajectory.
     v_max: velocity limits (n,) [rad/s] of every design's trajectory, or None.
     A start that lies outside a design's range (or speed limits) is skipped for that design; method as in
-    optimize_trajectory.  Returns name -> MultiStartResult.
+    optimize_trajectory. A later start of a design is abandoned once it cannot reach the best cost of that
+    design's starts so far (Newton path, sqp.hopeless): it could not be the best.  Returns name -> MultiStartResult.
     """
     names = list(costs)
     total = len(names) * len(names)
@@ -276,9 +285,11 @@ def multistart(
             if np.any(q < np.asarray(lo) - 1e-9) or np.any(q > np.asarray(hi) + 1e-9) or too_fast:
                 tick()
                 continue
+            kept = [r.result.C for r in runs if r.violation <= 1e-8]
             runs.append(
                 optimize_trajectory(
-                    costs[nm], par, Xs, lo, hi, gradient=gradient, maxiter=maxiter, ftol=ftol, v_max=v_max, method=method
+                    costs[nm], par, Xs, lo, hi, gradient=gradient, maxiter=maxiter, ftol=ftol, v_max=v_max, method=method,
+                    incumbent=min(kept) if kept else None,
                 )
             )
             labels.append(f"optimum of {other}")

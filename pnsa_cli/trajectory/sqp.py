@@ -28,6 +28,9 @@ import scipy.linalg
 
 from pnsa_cli.errors import NumericsError
 from pnsa_cli.tolerances import (
+    TRAJ_GIVE_UP_FACTOR,
+    TRAJ_GIVE_UP_MIN_ITER,
+    TRAJ_GIVE_UP_WINDOW,
     TRAJ_NEWTON_MU_INIT,
     TRAJ_NEWTON_MU_MAX,
     TRAJ_NEWTON_QP_MAX_CHANGES,
@@ -41,7 +44,8 @@ from pnsa_cli.tolerances import (
 class NewtonResult:
     """z : final free parameters; C : C*(X(z)); converged : stopping test met; message; n_iter : accepted or
     rejected Newton iterations; n_fev : cost evaluations; n_hev : Hessians; history : C after each iteration;
-    working_set : constraint rows active at z (indices into A)."""
+    working_set : constraint rows active at z (indices into A); abandoned : stopped because it could not reach
+    the incumbent cost (not converged)."""
 
     z: np.ndarray
     C: float
@@ -52,6 +56,18 @@ class NewtonResult:
     n_hev: int
     history: np.ndarray
     working_set: tuple[int, ...]
+    abandoned: bool = False
+
+
+def hopeless(history: list[float], it: int, maxiter: int, incumbent: float, ftol: float) -> float | None:
+    """The average decrease per iteration over the last TRAJ_GIVE_UP_WINDOW iterations when even
+    TRAJ_GIVE_UP_FACTOR times it, kept up for the maxiter - it iterations left, would end above the incumbent
+    cost (another start's); None while the run may still reach it (or is too young to judge)."""
+    if it < TRAJ_GIVE_UP_MIN_ITER or len(history) <= TRAJ_GIVE_UP_WINDOW:
+        return None
+    rate = max(0.0, (history[-1 - TRAJ_GIVE_UP_WINDOW] - history[-1]) / TRAJ_GIVE_UP_WINDOW)
+    reachable = history[-1] - TRAJ_GIVE_UP_FACTOR * rate * (maxiter - it)
+    return rate if reachable > incumbent + ftol * max(1.0, abs(incumbent)) else None
 
 
 def active_set_qp(
@@ -127,11 +143,14 @@ def newton_sqp(
     maxiter: int,
     ftol: float,
     callback: Callable[[np.ndarray, float], None] | None = None,
+    incumbent: float | None = None,
 ) -> NewtonResult:
     """Minimise f(z) subject to A z + b >= 0 from a feasible z0, with f, grad = fun(z) and the Hessian hess(z).
 
     Levenberg-Marquardt-regularised Newton steps from active_set_qp; a step is accepted when the actual
     decrease is at least 1e-4 of the predicted one (mu shrinks when the model predicts well, grows otherwise).
+    incumbent: the best cost another start reached; the run is abandoned (not converged) once its rate of
+    decrease cannot bring it there within maxiter (`hopeless`).
     """
     z = np.asarray(z0, float).copy()
     m = A.shape[0]
@@ -148,6 +167,7 @@ def newton_sqp(
     stale = 0
     history: list[float] = []
     converged, message = False, f"iteration limit ({maxiter}) reached"
+    abandoned = False
     it = 0
     while it < maxiter:
         it += 1
@@ -199,6 +219,12 @@ def newton_sqp(
         history.append(f)
         if callback is not None:
             callback(z, f)
+        rate = None if incumbent is None else hopeless(history, it, maxiter, incumbent, ftol)
+        if rate is not None:
+            abandoned = True
+            message = (f"abandoned after {it} iterations: at {rate:.3g} a step (the last {TRAJ_GIVE_UP_WINDOW}), "
+                       f"C = {f:.6g} cannot reach another start's {incumbent:.6g} within {maxiter} iterations")
+            break
     s = A @ z + b if m else np.zeros(0)
     return NewtonResult(
         z=z,
@@ -210,4 +236,5 @@ def newton_sqp(
         n_hev=n_hev,
         history=np.array(history),
         working_set=tuple(int(r) for r in W if s[r] <= 1e-9),
+        abandoned=abandoned,
     )

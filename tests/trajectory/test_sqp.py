@@ -16,7 +16,7 @@ from pnsa_cli.trajectory import blas
 from pnsa_cli.trajectory.cost import SpringOptions, TrajectoryCost
 from pnsa_cli.trajectory.designs import compare_designs, constrained_cost
 from pnsa_cli.trajectory.optimize import optimize_trajectory, trajectory_constraints
-from pnsa_cli.trajectory.sqp import active_set_qp
+from pnsa_cli.trajectory.sqp import active_set_qp, newton_sqp
 from tests.trajectory.conftest import arm_problem
 
 
@@ -112,3 +112,71 @@ def test_one_blas_thread_inside_and_the_old_count_after():
     with blas.blas_threads(1):
         assert all(get() == 1 for get, _ in libs)
     assert [get() for get, _ in libs] == before
+
+
+def test_hopeless_needs_the_rate_to_miss_the_incumbent_by_far():
+    """sqp.hopeless: a run is given up only when TRAJ_GIVE_UP_FACTOR times its recent rate, for every iteration
+    left, would still leave it above the incumbent; never before TRAJ_GIVE_UP_MIN_ITER iterations."""
+    from pnsa_cli.tolerances import TRAJ_GIVE_UP_FACTOR, TRAJ_GIVE_UP_MIN_ITER, TRAJ_GIVE_UP_WINDOW
+    from pnsa_cli.trajectory.sqp import hopeless
+
+    crawl = list(120.0 - 0.003 * np.arange(40))  # the paper arm's crawl: 3e-3 a step, 13 above the best start
+    assert hopeless(crawl, 40, 300, incumbent=107.0, ftol=1e-10) == pytest.approx(0.003)
+    assert hopeless(crawl[:TRAJ_GIVE_UP_MIN_ITER - 1], TRAJ_GIVE_UP_MIN_ITER - 1, 300, 107.0, 1e-10) is None  # too young
+    # reachable at the boundary: factor x rate x left = the gap
+    left = 300 - 40
+    gap = TRAJ_GIVE_UP_FACTOR * 0.003 * left
+    assert hopeless(crawl, 40, 300, incumbent=crawl[-1] - 0.99 * gap, ftol=1e-10) is None
+    assert hopeless(crawl, 40, 300, incumbent=crawl[-1] - 1.01 * gap, ftol=1e-10) is not None
+    # a run that is still falling fast is not given up, however far the incumbent
+    fast = list(200.0 - 5.0 * np.arange(30))
+    assert hopeless(fast, 30, 300, incumbent=0.0, ftol=1e-10) is None
+    # a run already at (or below) the incumbent is never hopeless, even at rate 0
+    flat = [107.0] * (TRAJ_GIVE_UP_WINDOW + 25)
+    assert hopeless(flat, 30, 300, incumbent=107.0, ftol=1e-10) is None
+
+
+def test_newton_gives_up_a_crawling_start_only_against_a_lower_incumbent():
+    """f = 100 + |z|^4 from z = 3: Newton steps shrink z by 2/3, so f creeps down to 100 with a geometric rate.
+    Against an incumbent of 50 (out of reach) the run is abandoned, not converged; against 100.5 it goes on."""
+    A, b = np.zeros((0, 1)), np.zeros(0)
+
+    def fun(z):
+        return 100.0 + float(z[0] ** 4), np.array([4.0 * z[0] ** 3])
+
+    def hess(z):
+        return np.array([[12.0 * z[0] ** 2]])
+
+    gone = newton_sqp(fun, hess, np.array([3.0]), A, b, maxiter=300, ftol=1e-14, incumbent=50.0)
+    assert gone.abandoned and not gone.converged and "abandoned after" in gone.message
+    assert gone.n_iter < 60 and gone.C > 99.99  # stopped early, where it was: nowhere near 50
+    kept = newton_sqp(fun, hess, np.array([3.0]), A, b, maxiter=300, ftol=1e-14, incumbent=100.5)
+    free = newton_sqp(fun, hess, np.array([3.0]), A, b, maxiter=300, ftol=1e-14)
+    assert not kept.abandoned and kept.n_iter == free.n_iter and kept.C == free.C
+
+
+@pytest.mark.slow
+def test_an_abandoned_start_would_not_have_been_the_best(setup):
+    """Every start the multi-start gives up, run again from the same point without an incumbent up to the
+    iteration cap (the reference: what the solver did before starts were given up), still ends above its
+    design's best start: giving up lost nothing. On the arm at N_t = 20 the no-spring design gives up its start from
+    the linear optimum after 55 iterations, at C = 133.5 against its best start's ~107."""
+    from pnsa_cli.trajectory.designs import DESIGNS, spring_options
+    from pnsa_cli.trajectory.hermite_traj import parameterize, time_grid
+    from pnsa_cli.trajectory.initial import initial_trajectory
+    from pnsa_cli.trajectory.optimize import multistart
+
+    robot, W, *_ = setup
+    g = time_grid(20.0, 20, 4)
+    par = parameterize(3, g, W)
+    X0 = initial_trajectory(W, g)
+    lo, hi = robot.q_lower, robot.q_upper
+    costs = {d: TrajectoryCost(robot, g, spring_options(d, lo, hi, 6, np.full(3, 0.2))) for d in DESIGNS}
+    ms = multistart(costs, par, X0, {d: (lo, hi) for d in DESIGNS}, v_max=robot.v_max)
+    given_up = [(d, label, run) for d, m in ms.items() for label, run in zip(m.start_names, m.runs, strict=True) if run.abandoned]
+    assert given_up, "no start was given up: the test would check nothing"
+    for d, label, run in given_up:
+        assert not run.converged and run.n_iter < 300
+        start = ms[label.removeprefix("optimum of ")].runs[0].X
+        full = optimize_trajectory(costs[d], par, start, lo, hi, v_max=robot.v_max)
+        assert full.result.C > ms[d].best.result.C, (d, label, full.result.C, ms[d].best.result.C)
