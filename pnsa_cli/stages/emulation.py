@@ -233,8 +233,11 @@ def _cooptimise(spec: Spec, s: _Setup, schedule: SpringSchedule, spline: TorqueM
     cost = TrajectoryCost(robot, grid, springs)
     X0 = trajectory_nodes(codesign_output, em.design, em.trajectory)
     # q_m^s(t): the fixed-spring schedule along the co-design's trajectory, a fixed function of time
-    r0 = cost.evaluate(X0, gradient=False)
-    law_q_m = SliderLaw(schedule.q_m_at(r0.q[:, e]), schedule.slope_at(r0.q[:, e]) * r0.qd[:, e], opt.n_intervals, opt.t0, opt.period)
+    def base_law(samples) -> SliderLaw:  # q_m^s and its rate at a grid's samples of the trajectory, delta's layout
+        q, qd = samples.q[:, e], samples.qd[:, e]
+        return SliderLaw(schedule.q_m_at(q), schedule.slope_at(q) * qd, opt.n_intervals, opt.t0, opt.period)
+
+    law_q_m = base_law(cost.evaluate(X0, gradient=False))
     A, b = trajectory_constraints(par, rs.q_min, rs.q_max, rs.v_max)
     # the emulated joint stays on the torque map (PNSA angles mapped back to the joint)
     qa, qb = np.sort(np.array([spline.q[0], spline.q[-1]]) / tr.n_t + tr.q_j0)
@@ -243,7 +246,7 @@ def _cooptimise(spec: Spec, s: _Setup, schedule: SpringSchedule, spline: TorqueM
     Am, bm = range_constraints(par, lo, hi)
     # the slider's bounds at the report grid's samples, where the rows are judged (q_m^s sampled there too)
     rep0 = cost.report(X0)
-    fine = SliderLaw(schedule.q_m_at(rep0.q[:, e]), schedule.slope_at(rep0.q[:, e]) * rep0.qd[:, e], opt.n_intervals, opt.t0, opt.period)
+    fine = base_law(rep0)
     tick(0, 1)
     res = co_optimise(cost, par, X0, np.vstack([A, Am]), np.concatenate([b, bm]), e, law_q_m, opt.delta, SplineMap(spline), tr,
                       s.slider, em.slider_energy_weight, opt.beta, spec.limits.slider_speed, em.co_optimise_iterations, cd.tolerance,

@@ -424,11 +424,15 @@ def save_figures(directory: Path, figures: dict[str, Any]) -> list[str]:
     return sorted(figures)
 
 
+def _judgement(info: dict[str, Any]) -> tuple[list[Metric], list[Check]]:
+    """The metrics and checks a stage.json records."""
+    return [Metric(**m) for m in info["metrics"]], [Check(**c) for c in info.get("checks", [])]
+
+
 def load_stage_folder(directory: Path) -> tuple[StageOutput, dict[str, Any]]:
     info = read_json(directory / "stage.json")
     tables = {name: read_table(directory / f"{name}.parquet") for name in info["tables"]}
-    metrics = [Metric(**m) for m in info["metrics"]]
-    checks = [Check(**c) for c in info.get("checks", [])]
+    metrics, checks = _judgement(info)
     files = {name: read_bytes(directory / name) for name in info.get("files", [])}
     return StageOutput(tables=tables, metrics=metrics, notes=list(info["notes"]), files=files, checks=checks), info
 
@@ -541,8 +545,7 @@ class Cache:
 
     def load_judgement(self, stage: str, key: str) -> tuple[list[Metric], list[Check]]:
         """An entry's metrics and checks without its tables (what a sweep point's row needs)."""
-        info = read_json(self.path(stage, key) / "stage.json")
-        return [Metric(**m) for m in info["metrics"]], [Check(**c) for c in info.get("checks", [])]
+        return _judgement(read_json(self.path(stage, key) / "stage.json"))
 
     def copy_into(self, stage: str, key: str, target: Path, run_id: str) -> None:
         """Materialise a cache entry as a run's stage folder, stamping the run id into each table.

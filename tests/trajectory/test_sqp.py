@@ -139,6 +139,8 @@ def test_hopeless_needs_the_rate_to_miss_the_incumbent_by_far():
 def test_newton_gives_up_a_crawling_start_only_against_a_lower_incumbent():
     """f = 100 + |z|^4 from z = 3: Newton steps shrink z by 2/3, so f creeps down to 100 with a geometric rate.
     Against an incumbent of 50 (out of reach) the run is abandoned, not converged; against 100.5 it goes on."""
+    from pnsa_cli.tolerances import TRAJ_GIVE_UP_MIN_ITER, TRAJ_GIVE_UP_WINDOW
+
     A, b = np.zeros((0, 1)), np.zeros(0)
 
     def fun(z):
@@ -149,7 +151,9 @@ def test_newton_gives_up_a_crawling_start_only_against_a_lower_incumbent():
 
     gone = newton_sqp(fun, hess, np.array([3.0]), A, b, maxiter=300, ftol=1e-14, incumbent=50.0)
     assert gone.abandoned and not gone.converged and "abandoned after" in gone.message
-    assert gone.n_iter < 60 and gone.C > 99.99  # stopped early, where it was: nowhere near 50
+    # judged from iteration TRAJ_GIVE_UP_MIN_ITER on, and hopeless within one window of it, once the damped
+    # first steps' large decreases have left the window (measured: iteration 21, C - 100 = 7e-7)
+    assert TRAJ_GIVE_UP_MIN_ITER <= gone.n_iter <= TRAJ_GIVE_UP_MIN_ITER + TRAJ_GIVE_UP_WINDOW and gone.C > 99.99
     kept = newton_sqp(fun, hess, np.array([3.0]), A, b, maxiter=300, ftol=1e-14, incumbent=100.5)
     free = newton_sqp(fun, hess, np.array([3.0]), A, b, maxiter=300, ftol=1e-14)
     assert not kept.abandoned and kept.n_iter == free.n_iter and kept.C == free.C
