@@ -211,7 +211,7 @@ class TrajectoryCost:
                 cons = qp.stiffness_constraints(
                     self.spring_grid, [list(p) for p in sp.stiffness_points], [list(d) for d in sp.stiffness_min]
                 )
-                self._qp = qp.StiffnessConstrainedSprings.for_grid(self.spring_grid, cons)
+                self._qp = qp.StiffnessConstrainedSprings.for_grid(self.spring_grid, cons, has_spring=sp.sprung)
             con = self._qp.solve_design(design)
             self._last_inner = ("nonlinear", np.asarray(con.active_mask, bool).copy())
             c_act, pen = sc.evaluate_cost(terms, con.Y, sp.lam if sp.lam is not None else 0.0)
