@@ -20,12 +20,17 @@ naming the joint.  The end-effector frame must ride on the last joint of the cha
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
+import os
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+
+from pnsa_cli.robot.urdf_check import urdf_problems
 
 # Pinocchio joint model short names of the 1-DOF joints a URDF can hold, by pnsa joint type.
 _REVOLUTE = {"JointModelRX": "x", "JointModelRY": "y", "JointModelRZ": "z", "JointModelRevoluteUnaligned": None}
@@ -177,28 +182,48 @@ def _check_serial_chain(model: pin.Model, ee_frame: str) -> None:
         )
 
 
-def _mimic_joints(xml: str) -> list[tuple[str, str]]:
-    """(joint, mimicked joint) for every <mimic> in the URDF text; Pinocchio would load them as free joints."""
+class UrdfError(ValueError):
+    """A URDF that describes no possible robot: one line per problem (urdf_check.urdf_problems)."""
+
+    def __init__(self, problems: list[str]):
+        self.problems = list(problems)
+        super().__init__("; ".join(self.problems))
+
+
+@contextmanager
+def _quiet_native_stderr() -> Iterator[None]:
+    """Swallow what C++ code writes to the process's stderr (file descriptor 2) meanwhile.
+
+    urdfdom reports through console_bridge straight to fd 2 ("Error: Could not parse inertial element"),
+    out of Python's reach; pnsa states the problems in its own words (urdf_check) and wants none of those
+    raw lines in a user's terminal. An anonymous temporary file takes them (a pipe could fill and block)."""
     try:
-        root = ET.fromstring(xml)
-    except ET.ParseError:
-        return []  # Pinocchio accepted it; nothing more to learn from the XML
-    out = []
-    for joint in root.iter("joint"):
-        mimic = joint.find("mimic")
-        if mimic is not None:
-            out.append((joint.get("name", "?"), mimic.get("joint", "?")))
-    return out
+        saved = os.dup(2)
+    except OSError:  # no stderr to redirect
+        yield
+        return
+    try:
+        with tempfile.TemporaryFile() as sink:
+            os.dup2(sink.fileno(), 2)
+            try:
+                yield
+            finally:
+                os.dup2(saved, 2)
+    finally:
+        os.close(saved)
 
 
-def _reject_mimic(xml: str, where: str) -> None:
-    mimics = _mimic_joints(xml)
-    if mimics:
-        j, of = mimics[0]
-        raise ValueError(
-            f"{where}: joint {j!r} mimics joint {of!r}; coupled joints are not modelled (each joint needs its own "
-            "actuator and spring): make it an independent joint or a fixed one"
-        )
+def _build_model(xml: str) -> pin.Model:
+    """Pinocchio's model of a URDF text that urdf_check found possible; ValueError if the parser still refuses it."""
+    problems = urdf_problems(xml)
+    if problems:
+        raise UrdfError(problems)
+    with _quiet_native_stderr():
+        try:
+            return pin.buildModelFromXML(xml)
+        except Exception as exc:  # Pinocchio raises ValueError/RuntimeError depending on the failure
+            reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise ValueError(f"the URDF parser refuses it ({reason})") from exc
 
 
 class Robot:
@@ -248,14 +273,11 @@ class Robot:
     # ------------------------------------------------------------------ loading
     @classmethod
     def from_urdf_string(cls, xml: str, ee_frame: str = "end_effector") -> Robot:
-        """Build from URDF XML text; raise ValueError with the parser's message if it does not load."""
-        try:
-            model = pin.buildModelFromXML(xml)
-        except Exception as exc:  # Pinocchio raises ValueError/RuntimeError depending on the failure
-            raise ValueError(f"URDF text does not load as a robot model: {exc}") from exc
+        """Build from URDF XML text; UrdfError (a ValueError) listing what makes it impossible, or ValueError
+        saying why the parser refuses it."""
+        model = _build_model(xml)
         if model.nv == 0:
             raise ValueError("URDF text loads but has no movable joint")
-        _reject_mimic(xml, "URDF text")
         return cls(model, ee_frame)
 
     @classmethod
@@ -265,13 +287,11 @@ class Robot:
         if not path.is_file():
             raise ValueError(f"URDF file {path} does not exist")
         try:
-            model = pin.buildModelFromUrdf(str(path))
-        except Exception as exc:
-            raise ValueError(f"URDF file {path} does not load as a robot model: {exc}") from exc
-        if model.nv == 0:
-            raise ValueError(f"URDF file {path} loads but has no movable joint")
-        _reject_mimic(path.read_text(encoding="utf-8", errors="replace"), f"URDF file {path}")
-        return cls(model, ee_frame)
+            return cls.from_urdf_string(path.read_text(encoding="utf-8", errors="replace"), ee_frame)
+        except UrdfError:
+            raise
+        except ValueError as exc:
+            raise ValueError(f"URDF file {path}: {exc}") from exc
 
     # ------------------------------------------------------------------ dynamics
     def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:

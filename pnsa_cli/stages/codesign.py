@@ -83,13 +83,15 @@ def robot_setup(spec: Spec) -> tuple[RobotSetup | None, list[tuple[str, str]]]:
 
 
 def _robot_setup(spec: Spec) -> tuple[RobotSetup | None, list[tuple[str, str]]]:
-    from pnsa_cli.robot.model import Robot
+    from pnsa_cli.robot.model import Robot, UrdfError
 
     rb, cd = spec.robot, spec.codesign
     try:
         robot = Robot.from_urdf_string(rb.urdf_xml, ee_frame=rb.end_effector)
+    except UrdfError as exc:
+        return None, [("robot.urdf", f"{rb.urdf}: {p}") for p in exc.problems]
     except ValueError as exc:
-        return None, [("robot.urdf", f"does not load: {exc}")]
+        return None, [("robot.urdf", f"{rb.urdf}: {exc}")]
     names = list(robot.joint_names)
     problems: list[tuple[str, str]] = []
     if rb.springs == "all":
@@ -744,6 +746,7 @@ STAGE = Stage(
         "pnsa_cli.robot.model",
         "pnsa_cli.robot.numeric_ik",
         "pnsa_cli.robot.task_ik",
+        "pnsa_cli.robot.urdf_check",
         "pnsa_cli.springs.cost",
         "pnsa_cli.springs.hermite",
         "pnsa_cli.springs.qp",

@@ -38,6 +38,17 @@ def cylinder_inertia(m: float, r: float, length: float, axis: np.ndarray) -> np.
     return i_tr * (np.eye(3) - np.outer(u, u)) + i_ax * np.outer(u, u)
 
 
+def balance_inertia(I: np.ndarray) -> np.ndarray:
+    """The nearest tensor a rigid body can have, by MuJoCo's `balanceinertia` rule: where the principal
+    moments break the triangle inequality I_3 <= I_1 + I_2 (which every body obeys, pnsa_cli/robot/urdf_check.py),
+    add the shortfall c = I_3 - I_1 - I_2 to every principal moment (then I_3 + c = I_1 + I_2 + 2c: the
+    inequality holds with equality), i.e. c to the diagonal, keeping the principal axes; a tensor that obeys
+    it is returned as it is."""
+    moments = np.linalg.eigvalsh(I)
+    c = moments[2] - moments[0] - moments[1]
+    return I if c <= 0.0 else I + c * np.eye(3)
+
+
 # ----------------------------------------------------------------------------- URDF writer
 
 
@@ -124,9 +135,11 @@ def mini_cheetah_leg() -> Urdf:
     inertia [[1983, 245, 13], [245, 2103, 1.5], [13, 1.5, 408]] 1e-6 kg m^2, knee at (0, 0, -0.209) m;
     shank (knee link) 0.064 kg, COM (0, 0, -0.061) m, inertia diag(6, 248, 245) 1e-6 kg m^2 rotated by
     90 deg about y (= diag(245, 248, 6) 1e-6), length 0.175 m (_kneeLinkLength); joint torque = motor
-    torque 3 N m x gear ratio (6 at the hip, 9.33 at the knee).
+    torque 3 N m x gear ratio (6 at the hip, 9.33 at the knee). The published thigh tensor is not a rigid
+    body's (principal moments 0.408, 1.791, 2.295 1e-3 kg m^2: 2.295 > 0.408 + 1.791), so it is balanced
+    (balance_inertia) before it is written.
     """
-    thigh_I = np.array([[1983.0, 245.0, 13.0], [245.0, 2103.0, 1.5], [13.0, 1.5, 408.0]]) * 1e-6
+    thigh_I = balance_inertia(np.array([[1983.0, 245.0, 13.0], [245.0, 2103.0, 1.5], [13.0, 1.5, 408.0]]) * 1e-6)
     ry = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
     shank_I = ry @ np.diag([6.0, 248.0, 245.0]) @ ry.T * 1e-6
     u = Urdf("mini_cheetah_leg", "2-DOF planar leg: MIT Mini Cheetah hip and knee pitch, fixed hip (README.md)")

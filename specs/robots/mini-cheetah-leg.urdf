@@ -7,7 +7,7 @@
     <inertial>
       <origin xyz="0 0.016 -0.02" rpy="0 0 0"/>
       <mass value="0.634"/>
-      <inertia ixx="0.001983" ixy="0.000245" ixz="1.3e-05" iyy="0.002103" iyz="1.5e-06" izz="0.000408"/>
+      <inertia ixx="0.0020795697319223013" ixy="0.000245" ixz="1.3e-05" iyy="0.0021995697319223016" iyz="1.5e-06" izz="0.0005045697319223015"/>
     </inertial>
   </link>
   <link name="shank">

@@ -129,12 +129,12 @@ def test_continuous_joint_about_a_skew_axis():
         ('<parent link="bracket"/>\n    <child link="l3"/>', '<parent link="l1"/>\n    <child link="l3"/>',
          r"tree, not a serial chain: joints 'j2' and 'j3' both hang on joint 'j1'"),
         ('<joint name="j1" type="revolute">', '<joint name="j1" type="floating">',
-         r"joint 'j1' is a floating joint .*fixed-base"),
-        ('<joint name="j1" type="revolute">', '<joint name="j1" type="planar">', r"joint 'j1' is a planar joint"),
+         r"joint 'j1' type=\"floating\": pnsa models fixed-base robots"),
+        ('<joint name="j1" type="revolute">', '<joint name="j1" type="planar">', r"joint 'j1' type=\"planar\": pnsa models fixed-base robots"),
         ('<parent link="l4"/>\n    <child link="end_effector"/>', '<parent link="l3"/>\n    <child link="end_effector"/>',
          r"end-effector frame 'end_effector' is carried by 'j3', so joints \['j4'\] do not move it"),
         ('<axis xyz="1 0 0"/>\n    <limit lower="-2.5"', '<axis xyz="1 0 0"/>\n    <mimic joint="j1"/>\n    <limit lower="-2.5"',
-         r"joint 'j4' mimics joint 'j1'"),
+         r"joint 'j4' <mimic joint=\"j1\">: coupled joints are not modelled"),
     ],
 )  # fmt: skip
 def test_chains_that_are_not_serial_fixed_base_1dof_are_refused_by_name(old, new, message):
@@ -146,5 +146,5 @@ def test_chains_that_are_not_serial_fixed_base_1dof_are_refused_by_name(old, new
 def test_mimic_is_refused_from_a_file_too(tmp_path):
     f = tmp_path / "m.urdf"
     f.write_text(MIXED.replace('<axis xyz="1 0 0"/>\n    <limit lower="-2.5"', '<axis xyz="1 0 0"/>\n    <mimic joint="j1"/>\n    <limit lower="-2.5"'))
-    with pytest.raises(ValueError, match=rf"URDF file {f}: joint 'j4' mimics joint 'j1'"):
+    with pytest.raises(ValueError, match=r"joint 'j4' <mimic joint=\"j1\">: coupled joints"):
         Robot.from_urdf_file(f)

@@ -172,13 +172,13 @@ def test_limits_read_from_urdf(robot):
 
 
 def test_bad_urdf_gives_clear_error(tmp_path):
-    with pytest.raises(ValueError, match="does not load"):
+    with pytest.raises(ValueError, match="not well-formed XML"):
         Robot.from_urdf_string("<robot name='x'><link name='a'></robot>")
     with pytest.raises(ValueError, match="does not exist"):
         Robot.from_urdf_file(tmp_path / "missing.urdf")
     bad = tmp_path / "bad.urdf"
     bad.write_text("not xml at all")
-    with pytest.raises(ValueError, match="does not load"):
+    with pytest.raises(ValueError, match="not well-formed XML"):
         Robot.from_urdf_file(bad)
     with pytest.raises(ValueError, match="no frame named"):
         Robot.from_urdf_string(schmit_arm_urdf(P), ee_frame="gripper")
