@@ -2,6 +2,7 @@
 
 SpecError    - the user's spec is wrong; carries one (field path, message) pair per problem.
 NumericsError - a computation could not give a trustworthy number; says the physical reason and where.
+  DesignInfeasible - the design itself is impossible (its stage turns it into a failed check; the run completes).
 StoreError   - the run folder or cache could not be read or written.
 The CLI turns SpecError into exit code 2 and the others into exit code 1, never a traceback.
 """
@@ -26,6 +27,12 @@ class SpecError(PnsaError):
 
 class NumericsError(PnsaError):
     """A solver failed or a physical precondition does not hold (e.g. no active leaf length left)."""
+
+
+class DesignInfeasible(NumericsError):
+    """The design as specified cannot exist (a spool larger than its anchor distance, a cable that would go
+    slack, a load no slider position holds): a physical outcome of the design, which its stage reports as a
+    failed verdict check with this message, not as a failed run."""
 
 
 class StoreError(PnsaError):

@@ -18,16 +18,23 @@ CHECK_STATUSES = ("pass", "warn", "fail")
 
 @dataclass
 class Table:
-    """A named result table: a DataFrame, the unit of each column, and one line saying what a row is."""
+    """A named result table: a DataFrame, the unit of each column, and one line saying what a row is.
+
+    joint_units: {column: {joint label: unit}} where a long table's rows are joints of different kinds
+    (revolute and prismatic, pnsa_cli.units.per_joint); the Parquet schema metadata keeps it beside units."""
 
     frame: pd.DataFrame
     units: dict[str, str]
     description: str = ""
+    joint_units: dict[str, dict[str, str]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         missing = [c for c in self.frame.columns if c not in self.units]
         if missing:
             raise StoreError(f"table columns without a unit: {', '.join(map(str, missing))}")
+        stray = [c for c in self.joint_units if c not in self.frame.columns]
+        if stray:
+            raise StoreError(f"per-joint units for columns the table does not have: {', '.join(map(str, stray))}")
 
 
 @dataclass(frozen=True)

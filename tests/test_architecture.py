@@ -28,11 +28,11 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "pnsa_cli.mechanisms", "pnsa_cli.springs", "pnsa_cli.robot", "pnsa_cli.trajectory", "pnsa_cli.spool",
         "pnsa_cli.dynamics", "pnsa_cli.emulation",
     ),
-    "base": ("pnsa_cli.results", "pnsa_cli.errors", "pnsa_cli.tolerances", "pnsa_cli.papers", "pnsa_cli"),
+    "base": ("pnsa_cli.results", "pnsa_cli.errors", "pnsa_cli.tolerances", "pnsa_cli.papers", "pnsa_cli.units", "pnsa_cli"),
 }  # fmt: skip
 ORDER = list(LAYERS)
 # Numerics see only numerics and the plain base modules (no pandas-backed result types)
-NUMERICS_MAY_IMPORT = ("pnsa_cli.errors", "pnsa_cli.tolerances", "pnsa_cli.papers")
+NUMERICS_MAY_IMPORT = ("pnsa_cli.errors", "pnsa_cli.tolerances", "pnsa_cli.papers", "pnsa_cli.units")
 NUMERICS_FORBIDDEN_EXTERNAL = ("pandas", "pydantic", "yaml", "rich", "typer", "pyarrow", "matplotlib")
 
 

@@ -487,7 +487,10 @@ class Codesign(Section):
 class SpoolJoint(Section):
     """Cable-spool realisation of one joint's spring (Schmit & Okada 2012, Sec. 6)."""
 
-    reduction_ratio: float = quantity("1", "Spool angle per joint angle n (phi = n q)", 1.0, gt=0, le=100)
+    reduction_ratio: float = quantity(
+        "1", "Spool angle per joint coordinate n (phi = n q): per radian of a revolute joint, or in rad/m per metre of a "
+        "prismatic joint", 1.0, gt=0, le=1000,
+    )
     anchor_distance: float = quantity("m", "Distance from the spool axis to the linear spring's anchor", 0.15, gt=0, le=10)
     max_radius: float = quantity(
         "m",
@@ -531,7 +534,7 @@ class Spool(Section):
     points: int = count("Joint-angle samples of the target torque profile", 181, ge=11, le=20_001)
     outline_points: int = count("Points of each spool outline", 721, ge=31, le=100_001)
     check_points: int = count("Joint angles of the forward check (between the samples)", 1001, ge=11, le=100_001)
-    joints: list[SpoolJoint] = Field(description="One entry per joint, in joint order", min_length=1, max_length=100)
+    joints: list[SpoolJoint] = Field(description="One entry per sprung joint (robot.springs), in joint order", min_length=1, max_length=100)
 
 
 class EmulationTransmission(Section):

@@ -83,6 +83,7 @@ def spring_for_pair_max_radius(
     x_0: float,
     joint: str,
     n_points: int = SPOOL_DEFAULT_N_PHI,
+    q_unit: str = "rad",
 ) -> LinearSpring:
     """One linear spring for both spools of the pair (S11)-(S12) such that neither outline is larger
     than r_target [m]: each spool alone is sized to exactly r_target (`spring_for_max_radius`, fixed
@@ -91,8 +92,9 @@ def spring_for_pair_max_radius(
     """
     q = np.asarray(q, dtype=float)
     w = np.asarray(w, dtype=float)
-    s1 = spring_for_max_radius(n * q, (c - w) / n, d, r_target, joint=joint, x_0=x_0, gear=n, n_points=n_points)
-    s2 = spring_for_max_radius(-n * q[::-1], np.full(q.size, c / n), d, r_target, joint=joint, x_0=x_0, gear=-n, n_points=n_points)
+    s1 = spring_for_max_radius(n * q, (c - w) / n, d, r_target, joint=joint, x_0=x_0, gear=n, n_points=n_points, q_unit=q_unit)
+    s2 = spring_for_max_radius(-n * q[::-1], np.full(q.size, c / n), d, r_target, joint=joint, x_0=x_0, gear=-n, n_points=n_points,
+                               q_unit=q_unit)
     return s1 if s1.k_s >= s2.k_s else s2
 
 
@@ -108,21 +110,22 @@ def synthesize_pair(
     n_points: int = SPOOL_DEFAULT_N_PHI,
     r_min: float | None = None,
     r_max: float | None = None,
+    q_unit: str = "rad",
 ) -> PairDesign:
     """Synthesise the antagonistic pair (S11)-(S13) for one joint.
 
     Parameters
     ----------
-    q : strictly increasing joint angles [rad] spanning the joint range.
-    w : target spring torque [Nm] at q, any sign: the torque applied to the joint as in (1), so the
+    q : strictly increasing joint angles [rad] (positions [m] of a prismatic joint) spanning the joint range.
+    w : target spring torque [Nm] (force [N] on a prismatic joint) at q, any sign: the torque applied to the joint as in (1), so the
         restoring torque is -w and the stiffness -dw/dq (Sec. 4.3).
     spring1, spring2 : linear spring (k_s [N/m], F_0 [N], anchor distance d [m]) of each spool;
         spring2 defaults to spring1. Each carries its preload at its own spool's first angle
         (q_min for spool 1, q_max for spool 2).
-    n : reduction ratio phi = n q [-], > 0.
+    n : reduction ratio phi = n q [1], > 0 ([rad/m] on a prismatic joint: the spool torque w / n is then in Nm).
     joint : joint name for error messages.
     c : shift [Nm] of the counter spool, e.g. `shift_constant` (S13). Must make c - w > 0.
-    n_points, r_min, r_max : as in ``synthesize_spool``.
+    n_points, r_min, r_max, q_unit : as in ``synthesize_spool``.
     """
     q = np.asarray(q, dtype=float)
     w = np.asarray(w, dtype=float)
@@ -132,10 +135,10 @@ def synthesize_pair(
     spring2 = spring1 if spring2 is None else spring2
     # (S11)
     s1 = synthesize_spool(n * q, (c - w) / n, spring1, joint=joint, gear=n, n_points=n_points,
-                          r_min=r_min, r_max=r_max)
+                          r_min=r_min, r_max=r_max, q_unit=q_unit)
     # (S12) spool 2's own angle runs the other way, so its grid is q reversed
     s2 = synthesize_spool(-n * q[::-1], np.full(q.size, c / n), spring2, joint=joint, gear=-n,
-                          n_points=n_points, r_min=r_min, r_max=r_max)
+                          n_points=n_points, r_min=r_min, r_max=r_max, q_unit=q_unit)
     return PairDesign(joint=joint, q=q, w=w, c=c, n=float(n), spool1=s1, spool2=s2)
 
 

@@ -29,7 +29,7 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 from scipy.spatial import ConvexHull
 
-from pnsa_cli.errors import NumericsError
+from pnsa_cli.errors import DesignInfeasible
 from pnsa_cli.tolerances import (
     SPOOL_ANCHOR_CLEARANCE,
     SPOOL_CURVATURE_REL_TOL,
@@ -128,16 +128,16 @@ class _Arc:
     rho: np.ndarray | None
 
 
-class _ArmReachesAnchor(NumericsError):
+class _ArmReachesAnchor(DesignInfeasible):
     """The spring is too soft for the anchor distance: r = tau/F >= d (S4)-(S6)."""
 
 
-class _Cusp(NumericsError):
+class _Cusp(DesignInfeasible):
     """The cable tangent reverses its turning, (S7) fails."""
 
 
-def _where(joint: str, phi: float, gear: float) -> str:
-    return f"q = {phi / gear:.6g} rad (spool phi = {phi:.6g} rad) of joint '{joint}'"
+def _where(joint: str, phi: float, gear: float, q_unit: str = "rad") -> str:
+    return f"q = {phi / gear:.6g} {q_unit} (spool phi = {phi:.6g} rad) of joint '{joint}'"
 
 
 def _profile(phi: np.ndarray, tau: np.ndarray) -> CubicSpline:
@@ -156,7 +156,7 @@ def _profile(phi: np.ndarray, tau: np.ndarray) -> CubicSpline:
 
 
 def _arc(spline: CubicSpline, phi: np.ndarray, spring: LinearSpring, *, joint: str, gear: float,
-         with_curvature: bool = True) -> _Arc:
+         with_curvature: bool = True, q_unit: str = "rad") -> _Arc:
     """Moment arm and envelope (S2)-(S9) on the grid phi; raises only where a formula has no value."""
     k_s, F_0, d = spring.k_s, spring.F_0, spring.d
     tau = spline(phi)
@@ -165,18 +165,18 @@ def _arc(spline: CubicSpline, phi: np.ndarray, spring: LinearSpring, *, joint: s
     bad = np.flatnonzero(tau <= 0.0)
     if bad.size:
         i = bad[0]
-        raise NumericsError(
+        raise DesignInfeasible(
             f"cable would go slack: target spool torque {tau[i]:.6g} Nm is not positive at "
-            + _where(joint, phi[i], gear)
+            + _where(joint, phi[i], gear, q_unit)
         )
     # (S2) stored energy = work of the target torque from phi_min
     anti = spline.antiderivative()
     W = anti(phi) - anti(phi[0])
     # the spring carries F_0 at phi_min: a cable without tension there is slack
     if not F_0 > 0.0:
-        raise NumericsError(
+        raise DesignInfeasible(
             f"cable would go slack: spring force {F_0:.6g} N (the preload F_0) is not positive at "
-            + _where(joint, phi[0], gear)
+            + _where(joint, phi[0], gear, q_unit)
         )
     # (S3) spring force from the energy balance F_0 delta + k_s delta^2 / 2 = W (W >= 0 as tau > 0)
     F = np.sqrt(F_0 * F_0 + 2.0 * k_s * W)
@@ -189,7 +189,7 @@ def _arc(spline: CubicSpline, phi: np.ndarray, spring: LinearSpring, *, joint: s
         i = bad[0]
         raise _ArmReachesAnchor(
             f"moment arm {r[i]:.6g} m reaches the anchor distance d = {d:.6g} m (spring too soft) at "
-            + _where(joint, phi[i], gear)
+            + _where(joint, phi[i], gear, q_unit)
         )
     # (S5) r' = (tau' - k_s r^2) / F, from F' = k_s tau / F
     dF = k_s * tau / F
@@ -205,7 +205,7 @@ def _arc(spline: CubicSpline, phi: np.ndarray, spring: LinearSpring, *, joint: s
         i = bad[0]
         raise _Cusp(
             f"spool outline is not convex: the cable tangent reverses its turning (cusp, dpsi/dphi = "
-            f"{psi_dot[i]:.3g}) at " + _where(joint, phi[i], gear)
+            f"{psi_dot[i]:.3g}) at " + _where(joint, phi[i], gear, q_unit)
         )
     # (S8) envelope of the lines x . n(theta) = r: x = p n + p_theta t, p_theta = dr/dtheta = -r'/psi'
     p_theta = -dr / psi_dot
@@ -224,7 +224,7 @@ def _arc(spline: CubicSpline, phi: np.ndarray, spring: LinearSpring, *, joint: s
 
 
 def _check(arc: _Arc, spring: LinearSpring, *, joint: str, gear: float, r_min: float | None,
-           r_max: float | None) -> np.ndarray:
+           r_max: float | None, q_unit: str = "rad") -> np.ndarray:
     """Convexity, single wrap, supporting cable lines and radius bounds; returns the contact radii."""
     phi, d = arc.phi, spring.d
     R = np.hypot(arc.x, arc.y)
@@ -232,9 +232,9 @@ def _check(arc: _Arc, spring: LinearSpring, *, joint: str, gear: float, r_min: f
     bad = np.flatnonzero(arc.rho <= SPOOL_CURVATURE_REL_TOL * scale)
     if bad.size:
         i = bad[0]
-        raise NumericsError(
+        raise DesignInfeasible(
             f"spool outline is not convex where the cable wraps (radius of curvature {arc.rho[i]:.3g} m) at "
-            + _where(joint, phi[i], gear)
+            + _where(joint, phi[i], gear, q_unit)
         )
     # (S10) one wrap at most: the normal sweeps psi(phi_max) - psi(phi_min) < 2 pi
     psi = phi - np.arccos(arc.r / d)
@@ -242,9 +242,9 @@ def _check(arc: _Arc, spring: LinearSpring, *, joint: str, gear: float, r_min: f
     bad = np.flatnonzero(sweep >= 2.0 * np.pi - SPOOL_MAX_SWEEP_MARGIN)
     if bad.size:
         i = bad[0]
-        raise NumericsError(
+        raise DesignInfeasible(
             f"spool outline self-intersects: the cable wraps a full turn (normal sweep {sweep[i]:.4g} rad) at "
-            + _where(joint, phi[i], gear)
+            + _where(joint, phi[i], gear, q_unit)
         )
     # every cable line must support the whole arc, else the cable cuts through the spool elsewhere
     n_x, n_y = np.cos(arc.theta), np.sin(arc.theta)
@@ -253,16 +253,16 @@ def _check(arc: _Arc, spring: LinearSpring, *, joint: str, gear: float, r_min: f
         excess = arc.x * n_x[i] + arc.y * n_y[i] - arc.r[i]
         j = int(np.argmax(excess))
         if excess[j] > tol:
-            raise NumericsError(
-                "spool outline self-intersects: the cable line at " + _where(joint, phi[i], gear)
-                + f" cuts through the outline near q = {phi[j] / gear:.6g} rad"
+            raise DesignInfeasible(
+                "spool outline self-intersects: the cable line at " + _where(joint, phi[i], gear, q_unit)
+                + f" cuts through the outline near q = {phi[j] / gear:.6g} {q_unit}"
             )
     r_lo = 0.0 if r_min is None else float(r_min)
     bad = np.flatnonzero(arc.r <= r_lo)
     if bad.size:
         i = bad[0]
-        raise NumericsError(
-            f"moment arm {arc.r[i]:.6g} m is below the bound {r_lo:.6g} m at " + _where(joint, phi[i], gear)
+        raise DesignInfeasible(
+            f"moment arm {arc.r[i]:.6g} m is below the bound {r_lo:.6g} m at " + _where(joint, phi[i], gear, q_unit)
         )
     r_hi = (1.0 - SPOOL_ANCHOR_CLEARANCE) * d
     what = f"the anchor clearance {r_hi:.6g} m (d = {d:.6g} m)"
@@ -271,8 +271,8 @@ def _check(arc: _Arc, spring: LinearSpring, *, joint: str, gear: float, r_min: f
     bad = np.flatnonzero(R > r_hi)
     if bad.size:
         i = bad[0]
-        raise NumericsError(
-            f"spool radius {R[i]:.6g} m exceeds {what} at " + _where(joint, phi[i], gear)
+        raise DesignInfeasible(
+            f"spool radius {R[i]:.6g} m exceeds {what} at " + _where(joint, phi[i], gear, q_unit)
         )
     return R
 
@@ -288,13 +288,13 @@ def _close_outline(x: np.ndarray, y: np.ndarray, r_hub: float, *, joint: str) ->
     hull = ConvexHull(np.column_stack([px, py]))
     v = list(hull.vertices)  # counter-clockwise for 2-D input
     if 0 not in v or (m - 1) not in v:
-        raise NumericsError(f"spool outline of joint '{joint}': the arc ends are not on the hull of the part")
+        raise DesignInfeasible(f"spool outline of joint '{joint}': the arc ends are not on the hull of the part")
     k = v.index(m - 1)
     v = v[k:] + v[:k]  # start at the phi_min end, then the closure, then the arc from index 0
     k0 = v.index(0)
     closure = [i for i in v[1:k0] if i >= m]
     if len(closure) != k0 - 1:
-        raise NumericsError(f"spool outline of joint '{joint}': the hub closure crosses the wrapped arc")
+        raise DesignInfeasible(f"spool outline of joint '{joint}': the hub closure crosses the wrapped arc")
     idx = np.concatenate([np.arange(m), np.asarray(closure, dtype=int)])
     return px[idx], py[idx]
 
@@ -309,6 +309,7 @@ def synthesize_spool(
     n_points: int = SPOOL_DEFAULT_N_PHI,
     r_min: float | None = None,
     r_max: float | None = None,
+    q_unit: str = "rad",
 ) -> SpoolDesign:
     """Synthesise the spool outline realising the restoring torque tau(phi) with a linear spring.
 
@@ -322,8 +323,9 @@ def synthesize_spool(
     n_points : number of uniform spool angles the outline is synthesised at.
     r_min : smallest allowed moment arm [m] (default: > 0).
     r_max : largest allowed outline radius [m] (always also < (1 - SPOOL_ANCHOR_CLEARANCE) d).
+    q_unit : unit of the joint coordinate q in messages ("rad", or "m" for a prismatic joint, whose gear is in rad/m).
 
-    Raises NumericsError naming the joint and angle when the cable would go slack, the outline is
+    Raises DesignInfeasible naming the joint and angle when the cable would go slack, the outline is
     not convex, wraps over itself or leaves the radius bounds.
     """
     if n_points < 3:
@@ -332,8 +334,8 @@ def synthesize_spool(
         raise ValueError(f"gear must be finite and non-zero, got {gear}")
     spline = _profile(phi, tau)
     grid = np.linspace(float(spline.x[0]), float(spline.x[-1]), int(n_points))
-    arc = _arc(spline, grid, spring, joint=joint, gear=gear)
-    R = _check(arc, spring, joint=joint, gear=gear, r_min=r_min, r_max=r_max)
+    arc = _arc(spline, grid, spring, joint=joint, gear=gear, q_unit=q_unit)
+    R = _check(arc, spring, joint=joint, gear=gear, r_min=r_min, r_max=r_max, q_unit=q_unit)
     r_hub = SPOOL_HUB_RADIUS_FRACTION * float(np.min(arc.r))
     ox, oy = _close_outline(arc.x, arc.y, r_hub, joint=joint)
     return SpoolDesign(
@@ -355,6 +357,7 @@ def spring_for_max_radius(
     x_0: float | None = None,
     gear: float = 1.0,
     n_points: int = SPOOL_DEFAULT_N_PHI,
+    q_unit: str = "rad",
 ) -> LinearSpring:
     """The linear spring whose spool outline for tau(phi) has the largest radius r_target [m].
 
@@ -366,7 +369,7 @@ def spring_for_max_radius(
             arm shrinks like 1/k_s for stiff springs, so any size is reachable - this is how ref. [36]
             can make one profile's spool anywhere from 93 mm down to 19 mm.
     d is the anchor distance [m]. The outline checks run only when the spool is synthesised with the
-    returned spring. Raises NumericsError if no stiffness in the scanned range fits.
+    returned spring. Raises DesignInfeasible if no stiffness in the scanned range fits.
     """
     if (F_0 is None) == (x_0 is None):
         raise ValueError("give exactly one of the preload F_0 or the pre-extension x_0")
@@ -380,7 +383,7 @@ def spring_for_max_radius(
     grid = np.linspace(float(spline.x[0]), float(spline.x[-1]), int(n_points))
     W_end = float(spline.integrate(grid[0], grid[-1]))
     if not W_end > 0.0:
-        raise NumericsError(f"target torque of joint '{joint}' stores no energy over the range; cannot size the spool")
+        raise DesignInfeasible(f"target torque of joint '{joint}' stores no energy over the range; cannot size the spool")
     if F_0 is not None:
         # stiffness at which the force grows by sqrt(2) over the range (2 k_s W_end = F_0^2 in (S3))
         k_ref = F_0 * F_0 / (2.0 * W_end)
@@ -394,7 +397,7 @@ def spring_for_max_radius(
 
     def excess(log_k: float) -> float | None:
         try:
-            a = _arc(spline, grid, spring(log_k), joint=joint, gear=gear, with_curvature=False)
+            a = _arc(spline, grid, spring(log_k), joint=joint, gear=gear, with_curvature=False, q_unit=q_unit)
         except _ArmReachesAnchor:
             return d - r_target  # too soft: larger than any admissible spool
         except _Cusp:
@@ -415,13 +418,13 @@ def spring_for_max_radius(
             return spring(root)
     held = f"F_0 = {F_0:.6g} N" if F_0 is not None else f"x_0 = {x_0:.6g} m"
     if values[0] is not None and values[0] <= 0.0:
-        raise NumericsError(
+        raise DesignInfeasible(
             f"spool of joint '{joint}' is already smaller than {r_target:.6g} m with the softest scanned "
             f"spring k_s = {np.exp(log_k[0]):.3g} N/m at {held}"
         )
     reached = min((v for v in values if v is not None), default=None)
     floor = f"; the arm at phi_min is tau/F_0 = {float(spline(grid[0])) / F_0:.6g} m whatever k_s" if F_0 else ""
-    raise NumericsError(
+    raise DesignInfeasible(
         f"no spring stiffness gives joint '{joint}' a spool of max radius {r_target:.6g} m at {held} "
         f"(smallest reached {'none' if reached is None else f'{reached + r_target:.6g} m'}{floor})"
     )

@@ -21,6 +21,8 @@ from pnsa_cli.papers import schmit2012
 from pnsa_cli.results import Check, Metric, StageOutput, Table
 from pnsa_cli.spec import Spec, section_values, window_edges_off_grid
 from pnsa_cli.stages.common import PaperValue, Stage, reproduction_table
+from pnsa_cli.units import column_unit, cost_unit, listing, mixed, unit
+from pnsa_cli.units import per_joint as units_by_joint
 
 
 @dataclass(frozen=True)
@@ -283,18 +285,19 @@ def _checks(comp, robot, design: tuple[str, str], constrained, co, effort: np.nd
     effort = np.asarray(robot.effort_max if effort is None else effort, float)
     peak_u = np.max(np.abs(r.u), axis=0)
     ratio = np.where(np.isfinite(effort) & (effort > 0), peak_u / np.where(effort > 0, effort, 1.0), 0.0)
-    over = [f"{names[i]} {peak_u[i]:.3g} > {effort[i]:.3g} N m" for i in range(robot.n) if ratio[i] > 1.0]
+    eu = robot.effort_units  # 'N m' or 'N' per joint
+    over = [f"{names[i]} {peak_u[i]:.3g} > {effort[i]:.3g} {eu[i]}" for i in range(robot.n) if ratio[i] > 1.0]
     j = int(np.argmax(ratio))
     checks.append(Check(
         "effort_limit", "fail" if over else "pass",
         f"{which} needs more actuator torque than the effort limits allow: {'; '.join(over)}" if over
-        else f"{which} stays within the effort limits (largest use: {names[j]} at {ratio[j]:.0%} of {effort[j]:.3g} N m)",
+        else f"{which} stays within the effort limits (largest use: {names[j]} at {ratio[j]:.0%} of {effort[j]:.3g} {eu[j]})",
         float(ratio[j]), 1.0, "1",
     ))  # fmt: skip
     if comp.v_max is not None:
         use = r.peak_speed / comp.v_max
         j = int(np.argmax(use))
-        bad = [f"{names[i]} {r.peak_speed[i]:.3g} > {comp.v_max[i]:.3g} rad/s" for i in range(robot.n) if use[i] > 1.0 + 1e-6]
+        bad = [f"{names[i]} {r.peak_speed[i]:.3g} > {comp.v_max[i]:.3g} {robot.velocity_units[i]}" for i in range(robot.n) if use[i] > 1.0 + 1e-6]
         checks.append(Check(
             "velocity_limit", "fail" if bad else "pass",
             f"{which} moves faster than the velocity limits (3): {'; '.join(bad)}" if bad
@@ -303,23 +306,27 @@ def _checks(comp, robot, design: tuple[str, str], constrained, co, effort: np.nd
         ))  # fmt: skip
     lo, hi = np.asarray(robot.q_lower, float), np.asarray(robot.q_upper, float)
     beyond = np.maximum(np.max(r.q - hi, axis=0), np.max(lo - r.q, axis=0))
-    j = int(np.argmax(beyond))
-    out = [f"{names[i]} by {beyond[i]:.3g} rad" for i in range(robot.n) if beyond[i] > 1e-9]
+    pu = robot.position_units
+    # the worst joint: by its excess where every joint has one unit, else by the excess relative to the joint's range
+    width = np.where(np.isfinite(hi - lo) & (hi > lo), hi - lo, 1.0)
+    j = int(np.argmax(beyond if len(set(pu)) == 1 else beyond / width))
+    out = [f"{names[i]} by {beyond[i]:.3g} {pu[i]}" for i in range(robot.n) if beyond[i] > 1e-9]
     checks.append(Check(
         "joint_range", "fail" if out else "pass",
         f"{which} leaves the URDF joint range: {'; '.join(out)} (codesign.spring_range is wider than the joint limits)" if out
         else f"{which} stays within the URDF joint range",
-        float(max(beyond[j], 0.0)), 0.0, "rad",
+        float(max(beyond[j], 0.0)), 0.0, pu[j],
     ))  # fmt: skip
     versions = ([("fixed", constrained)] if constrained is not None else []) + ([("co-optimised", co[0])] if co is not None else [])
     for kind, c in versions:
         margin = float(np.min(c.stiffness_at_points - c.k_min))
         name = "stiffness_bounds" if kind == "fixed" else "stiffness_bounds_cooptimised"
+        k_unit = unit("stiffness", robot.joint_types[c.joint])
         checks.append(Check(
             name, "pass" if margin >= -1e-9 else "fail",
             f"the Fig. 7 spring ({kind} trajectory) {'meets' if margin >= -1e-9 else 'misses'} its stiffness bounds at the "
-            f"waypoints: smallest margin {margin:+.3g} Nm/rad",
-            margin, 0.0, "Nm/rad",
+            f"waypoints: smallest margin {margin:+.3g} {k_unit}",
+            margin, 0.0, k_unit,
         ))  # fmt: skip
     unconverged = [x for x in comp.results if not x.converged]
     names = [f"{x.design} ({x.trajectory})" for x in unconverged]
@@ -339,6 +346,11 @@ def _checks(comp, robot, design: tuple[str, str], constrained, co, effort: np.nd
 
 def _codesign_tables(comp, rs: RobotSetup, sweep, constrained, co, windows, task, paper) -> dict[str, Table]:
     robot, ratio = rs.robot, rs.transmission
+    types = robot.joint_types
+    sprung_types = [t for t, s in zip(types, rs.sprung, strict=True) if s]
+    sprung_numbers = [i + 1 for i in range(robot.n) if rs.sprung[i]]
+    col = lambda q: column_unit(q, types)  # noqa: E731 (a column over every joint)
+    scol = lambda q: column_unit(q, sprung_types)  # noqa: E731 (a column over the sprung joints)
     traj, springs, nodes, table2 = [], [], [], []
     for r in comp.results:
         n_s = r.t.size
@@ -407,19 +419,21 @@ def _codesign_tables(comp, rs: RobotSetup, sweep, constrained, co, windows, task
                 "trajectory": "initial|optimal",
                 "t": "s",
                 "joint": "1",
-                "q": "rad",
-                "qd": "rad/s",
-                "qdd": "rad/s^2",
-                "u0": "Nm",
-                "w": "Nm",
-                "u": "Nm",
-                "u_motor": "Nm at the motor",
-                "w_motor": "Nm at the motor",
+                "q": col("position"),
+                "qd": col("velocity"),
+                "qdd": col("acceleration"),
+                "u0": col("effort"),
+                "w": col("effort"),
+                "u": col("effort"),
+                "u_motor": col("effort_motor"),
+                "w_motor": col("effort_motor"),
                 "weight": "s",
             },
             "joint trajectories and torques: u0 (12) without springs, w the spring torque, u = u0 - w (13); u_motor and "
             "w_motor at the motor, through robot.transmission (N instead of Nm for a prismatic joint); weight: the sample's "
             "quadrature weight (int f dt = sum weight f over one period)",
+            units_by_joint({"q": "position", "qd": "velocity", "qdd": "acceleration", "u0": "effort", "w": "effort", "u": "effort",
+                       "u_motor": "effort_motor", "w_motor": "effort_motor"}, types),  # fmt: skip
         ),
         "springs": Table(
             pd.concat(springs, ignore_index=True),
@@ -427,12 +441,13 @@ def _codesign_tables(comp, rs: RobotSetup, sweep, constrained, co, windows, task
                 "design": "none|linear|nonlinear",
                 "trajectory": "initial|optimal",
                 "joint": "1",
-                "q": "rad",
-                "w": "Nm",
-                "stiffness": "Nm/rad",
-                "w_motor": "Nm at the motor",
+                "q": scol("position"),
+                "w": scol("effort"),
+                "stiffness": scol("stiffness"),
+                "w_motor": scol("effort_motor"),
             },
             "spring torque profiles w_i(q_i), stiffness -dw/dq and the torque at the motor, of the sprung joints",
+            units_by_joint({"q": "position", "w": "effort", "stiffness": "stiffness", "w_motor": "effort_motor"}, sprung_types, sprung_numbers),
         ),
         "nodes": Table(
             pd.concat(nodes, ignore_index=True),
@@ -442,7 +457,7 @@ def _codesign_tables(comp, rs: RobotSetup, sweep, constrained, co, windows, task
                 "vector": "X|Y",
                 "joint": "1",
                 "index": "1",
-                "value": "rad, rad (v dt) for X; Nm for Y",
+                "value": f"{col('trajectory_node')} for X; {scol('effort_node') if sprung_types else 'Nm'} for Y",
             },
             "trajectory nodes X (32) and spring nodes Y (25) of each design",
         ),
@@ -452,23 +467,24 @@ def _codesign_tables(comp, rs: RobotSetup, sweep, constrained, co, windows, task
                 "design": "",
                 "trajectory": "",
                 "joint": "1",
-                "mean_abs_u": "Nm",
-                "paper_mean_abs_u": "Nm",
+                "mean_abs_u": col("effort"),
+                "paper_mean_abs_u": col("effort"),
                 "has_paper_value": "bool",
-                "peak_speed": "rad/s",
-                "peak_abs_u": "Nm",
+                "peak_speed": col("velocity"),
+                "peak_abs_u": col("effort"),
             },
             "Table 2: mean |u_i| per design, beside the paper's, and the exact peak joint speed (limits.parquet has its bound)",
+            units_by_joint({"mean_abs_u": "effort", "paper_mean_abs_u": "effort", "peak_speed": "velocity", "peak_abs_u": "effort"}, types),
         ),
         "lambda_sweep": Table(
             lam,
             {
-                "lambda": "s rad^4",
-                "q": "rad",
-                "w": "Nm",
-                "stiffness": "Nm/rad",
-                "C11": "N^2 m^2 s",
-                "curvature": "N^2 m^2 rad^-4",
+                "lambda": unit("curvature_weight", types[sweep.joint]),
+                "q": unit("position", types[sweep.joint]),
+                "w": unit("effort", types[sweep.joint]),
+                "stiffness": unit("stiffness", types[sweep.joint]),
+                "C11": cost_unit(types),
+                "curvature": unit("curvature", types[sweep.joint]),
                 "joint": "1",
             },
             "Fig. 6: the spring of codesign.sweep_joint for several lambda",
@@ -485,7 +501,8 @@ def _codesign_tables(comp, rs: RobotSetup, sweep, constrained, co, windows, task
                 ],
                 ignore_index=True,
             ),  # fmt: skip
-            {"trajectory": "fixed|co-optimised", "q": "rad", "w": "Nm", "stiffness": "Nm/rad", "w_unconstrained": "Nm"},
+            {"trajectory": "fixed|co-optimised", "q": unit("position", types[constrained.joint]), "w": unit("effort", types[constrained.joint]),
+             "stiffness": unit("stiffness", types[constrained.joint]), "w_unconstrained": unit("effort", types[constrained.joint])},
             "Fig. 7: spring with stiffness lower bounds, on the unconstrained optimum's trajectory (fixed) and, if asked, "
             "on a trajectory co-optimised with it; w_unconstrained is the unconstrained spring on the same trajectory",
         )
@@ -509,12 +526,12 @@ def _codesign_tables(comp, rs: RobotSetup, sweep, constrained, co, windows, task
             ),
             {
                 "trajectory": "fixed|co-optimised",
-                "q": "rad",
-                "k_min": "Nm/rad",
-                "stiffness": "Nm/rad",
-                "stiffness_unconstrained": "Nm/rad",
+                "q": unit("position", types[constrained.joint]),
+                "k_min": unit("stiffness", types[constrained.joint]),
+                "stiffness": unit("stiffness", types[constrained.joint]),
+                "stiffness_unconstrained": unit("stiffness", types[constrained.joint]),
                 "active": "bool",
-                "w": "Nm",
+                "w": unit("effort", types[constrained.joint]),
             },
             "Fig. 7: the constrained points, active or not",
         )
@@ -545,11 +562,12 @@ def _codesign_tables(comp, rs: RobotSetup, sweep, constrained, co, windows, task
                 "transmission": ratio,
             }
         ),
-        {"joint": "1", "name": "", "type": "revolute|continuous|prismatic", "sprung": "bool", "q_min": "rad (m if prismatic)",
-         "q_max": "rad (m if prismatic)", "v_max": "rad/s (m/s if prismatic)", "v_max_source": "urdf|spec|none",
-         "effort_max": "Nm (N if prismatic)", "effort_source": "urdf|spec", "transmission": "1"},
+        {"joint": "1", "name": "", "type": "revolute|continuous|prismatic", "sprung": "bool", "q_min": col("position"),
+         "q_max": col("position"), "v_max": col("velocity"), "v_max_source": "urdf|spec|none",
+         "effort_max": col("effort"), "effort_source": "urdf|spec", "transmission": "1"},
         "Bounds (3) of the optimised trajectories: joint range (= spring range) and speed, the effort limits and the "
         "motor/joint ratios; v_max (and effort_max) is inf, not NaN, where there is no bound",
+        units_by_joint({"q_min": "position", "q_max": "position", "v_max": "velocity", "effort_max": "effort"}, types),
     )  # fmt: skip
     paths = []
     for r in comp.results:
@@ -577,18 +595,34 @@ def _stop_violation(r, robot, windows) -> float:
     return worst
 
 
+def _peak_speed_metrics(name: str, peak_speed: np.ndarray, types, what: str) -> list[Metric]:
+    """Largest joint speed of a trajectory, peak_speed_<name> in its joints' unit; on a robot with both kinds of
+    joints, over the rotary joints [rad/s], and peak_linear_speed_<name> over the prismatic ones [m/s]: a speed
+    in rad/s is never compared with one in m/s."""
+    if not mixed(types):
+        return [Metric(f"peak_speed_{name}", float(np.max(peak_speed)), unit("velocity", types[0]), f"largest |qd_i(t)| of {what}")]
+    out = []
+    for metric, joint_unit, which in ((f"peak_speed_{name}", "rad/s", "revolute"), (f"peak_linear_speed_{name}", "m/s", "prismatic")):
+        sel = [i for i, t in enumerate(types) if unit("velocity", t) == joint_unit]
+        out.append(Metric(metric, float(np.max(peak_speed[sel])), joint_unit, f"largest |qd_i(t)| of {what} over its {which} joints"))
+    return out
+
+
 def _codesign_metrics(comp, robot, windows, task, constrained, co) -> list[Metric]:
     metrics = []
+    types = robot.joint_types
+    c_unit = cost_unit(types)
     for r in comp.results:
-        metrics.append(Metric(f"cost_{r.design}_{r.trajectory}", r.C11, "N^2 m^2 s", "C of (11), without the penalty"))
+        metrics.append(Metric(f"cost_{r.design}_{r.trajectory}", r.C11, c_unit, "C of (11), without the penalty"))
         for i in range(robot.n):
-            metrics.append(Metric(f"mean_abs_u{i + 1}_{r.design}_{r.trajectory}", float(r.mean_abs_u[i]), "Nm", "(1/T) int |u_i| dt"))
+            metrics.append(Metric(f"mean_abs_u{i + 1}_{r.design}_{r.trajectory}", float(r.mean_abs_u[i]), unit("effort", types[i]),
+                                  "(1/T) int |u_i| dt"))
         if r.trajectory == "optimal":
-            metrics.append(Metric(f"multistart_spread_{r.design}", r.spread, "N^2 m^2 s", "max - min final cost over the starts"))
+            metrics.append(Metric(f"multistart_spread_{r.design}", r.spread, c_unit, "max - min final cost over the starts"))
             metrics.append(Metric(f"multistart_abandoned_{r.design}", float(r.abandoned), "1",
                                   "starts given up: they could not reach the best start's cost at their rate of decrease"))
             metrics.append(Metric(f"converged_{r.design}", float(r.converged), "bool", "SQP reported success"))
-            metrics.append(Metric(f"peak_speed_{r.design}", float(np.max(r.peak_speed)), "rad/s", "largest |qd_i(t)| of the optimum"))
+            metrics += _peak_speed_metrics(r.design, r.peak_speed, types, "the optimum")
             if comp.v_max is not None:
                 use = float(np.max(r.peak_speed / comp.v_max))
                 metrics.append(Metric(f"speed_limit_use_{r.design}", use, "1", "max_i peak |qd_i| / its velocity limit (3); 1 = at the limit"))
@@ -609,16 +643,15 @@ def _codesign_metrics(comp, robot, windows, task, constrained, co) -> list[Metri
         )
     )
     if constrained is not None:
-        metrics += _constrained_metrics(constrained, "fixed", "on the fixed trajectory")
+        metrics += _constrained_metrics(constrained, "fixed", "on the fixed trajectory", types)
     if co is not None:
         c, opt = co
-        metrics += _constrained_metrics(c, "cooptimised", "trajectory co-optimised")
+        metrics += _constrained_metrics(c, "cooptimised", "trajectory co-optimised", types)
         for i in range(robot.n):
-            metrics.append(Metric(f"mean_abs_u{i + 1}_constrained_cooptimised", float(c.mean_abs_u[i]), "Nm", "(1/T) int |u_i| dt"))
+            metrics.append(Metric(f"mean_abs_u{i + 1}_constrained_cooptimised", float(c.mean_abs_u[i]), unit("effort", types[i]),
+                                  "(1/T) int |u_i| dt"))
         metrics.append(Metric("converged_constrained_cooptimised", float(opt.converged), "bool", "SQP reported success"))
-        metrics.append(
-            Metric("peak_speed_constrained_cooptimised", float(np.max(opt.peak_speed)), "rad/s", "largest |qd_i(t)| of that trajectory")
-        )
+        metrics += _peak_speed_metrics("constrained_cooptimised", opt.peak_speed, types, "that trajectory")
         if comp.v_max is not None:
             metrics.append(
                 Metric(
@@ -628,7 +661,7 @@ def _codesign_metrics(comp, robot, windows, task, constrained, co) -> list[Metri
     return metrics
 
 
-def _constrained_metrics(c, kind: str, where: str) -> list[Metric]:
+def _constrained_metrics(c, kind: str, where: str, types) -> list[Metric]:
     """Metrics of one Fig. 7 spring (kind: fixed | cooptimised); the fixed one keeps the paper's names."""
     tail = "" if kind == "fixed" else "_cooptimised"
     return [
@@ -636,17 +669,17 @@ def _constrained_metrics(c, kind: str, where: str) -> list[Metric]:
         Metric(
             f"constrained_min_stiffness_margin{tail}",
             float(np.min(c.stiffness_at_points - c.k_min)),
-            "Nm/rad",
+            unit("stiffness", types[c.joint]),
             f"smallest stiffness minus bound at the points (>= 0), {where}",
         ),
-        Metric(f"cost_constrained_{kind}", c.C11, "N^2 m^2 s", f"C of (11) with the Fig. 7 spring, {where}"),
-        Metric(f"objective_constrained_{kind}", c.C, "N^2 m^2 s", f"C of (60) with the curvature penalty, {where}"),
+        Metric(f"cost_constrained_{kind}", c.C11, cost_unit(types), f"C of (11) with the Fig. 7 spring, {where}"),
+        Metric(f"objective_constrained_{kind}", c.C, cost_unit(types), f"C of (60) with the curvature penalty, {where}"),
     ]
 
 
 def _codesign_notes(comp, rs: RobotSetup, cd) -> list[str]:
-    names = rs.robot.joint_names
-    rng = ", ".join(f"[{a:.3g}, {b:.3g}]" for a, b in zip(rs.q_min, rs.q_max, strict=True))
+    names, types = rs.robot.joint_names, rs.robot.joint_types
+    rng = listing([f"[{a:.3g}, {b:.3g}]" for a, b in zip(rs.q_min, rs.q_max, strict=True)], [unit("position", t) for t in types])
     src = "the URDF joint limits" if cd.spring_range == "joint_limits" else "the spec"
     best = comp.get("optimal", "nonlinear")
     if comp.v_max is None:
@@ -654,7 +687,8 @@ def _codesign_notes(comp, rs: RobotSetup, cd) -> list[str]:
     else:
         vsrc = "the URDF" if rs.v_source == "urdf" else "the spec"
         speed = (
-            f"Joint velocity limits (3) from {vsrc}: {', '.join(f'{v:.3g}' for v in comp.v_max)} rad/s, imposed on the optimised "
+            f"Joint velocity limits (3) from {vsrc}: {listing([f'{v:.3g}' for v in comp.v_max], [unit('velocity', t) for t in types])}, "
+            "imposed on the optimised "
             "trajectories for all t (Bernstein control points of qd); the initial trajectory is the task's, as given."
         )
     springs = "every joint" if rs.sprung.all() else ", ".join(n for n, s in zip(names, rs.sprung, strict=True) if s) + " only"
@@ -667,17 +701,18 @@ def _codesign_notes(comp, rs: RobotSetup, cd) -> list[str]:
     ]
     return [
         f"Robot: {rs.robot.n} joints ({', '.join(names)}); parallel springs on {springs} (robot.springs). Waypoints: {rs.ik_rule}.",
-        f"Spring ranges from {src}: {rng} rad; the same ranges bound the trajectory, so C*(X) stays smooth (fixed spring nodes).",
+        f"Spring ranges from {src}: {rng}; the same ranges bound the trajectory, so C*(X) stays smooth (fixed spring nodes).",
         speed,
-        f"N_t = {cd.time_intervals}, N = {cd.spring_intervals}, lambda = {cd.lambda_nonlinear:g} s rad^4; the linear design is the exact "
+        f"N_t = {cd.time_intervals}, N = {cd.spring_intervals}, lambda = {cd.lambda_nonlinear:g} "
+        f"{' or '.join(dict.fromkeys(unit('curvature_weight', t) for t in types))}; the linear design is the exact "
         "lambda -> infinity limit (affine least squares).",
-        f"Co-designed nonlinear springs: C = {best.C11:.4g} N^2 m^2 s against {comp.get('initial', 'none').C11:.4g} without springs on the "
+        f"Co-designed nonlinear springs: C = {best.C11:.4g} {cost_unit(types)} against {comp.get('initial', 'none').C11:.4g} without springs on the "
         f"initial trajectory; multi-start spread {best.spread:.3g}.",
         *gave_up,
     ]
 
 
-def _speed_needed(spec: Spec, q_bar: Any, v_max: Any) -> list[tuple[str, str]]:
+def _speed_needed(spec: Spec, q_bar: Any, v_max: Any, types) -> list[tuple[str, str]]:
     """Stop-to-stop moves the velocity limits (3) make impossible: say which.
 
     The waypoints are in time order, the first window starts at 0 and the last ends at T, so the
@@ -688,6 +723,7 @@ def _speed_needed(spec: Spec, q_bar: Any, v_max: Any) -> list[tuple[str, str]]:
     the bound on every control point reaches it). A larger move has no feasible trajectory.
     """
     dt = spec.task.period / spec.codesign.time_intervals
+    pu, vu = [unit("position", t) for t in types], [unit("velocity", t) for t in types]
     windows = list(zip(spec.task.waypoints, q_bar, strict=True))
     problems = []
     for (wa, qa), (wb, qb) in zip(windows, windows[1:], strict=False):
@@ -702,8 +738,8 @@ def _speed_needed(spec: Spec, q_bar: Any, v_max: Any) -> list[tuple[str, str]]:
                 problems.append(
                     (
                         "robot.velocity_limit",
-                        f"joint {i + 1} must move {move:.4g} rad from {wa.name} to {wb.name} in {gap:.4g} s, which needs at least "
-                        f"{need:.4g} rad/s at N_t = {spec.codesign.time_intervals} (move / (gap - 2 dt/3)); its limit is {v_max[i]:.4g} rad/s",
+                        f"joint {i + 1} must move {move:.4g} {pu[i]} from {wa.name} to {wb.name} in {gap:.4g} s, which needs at least "
+                        f"{need:.4g} {vu[i]} at N_t = {spec.codesign.time_intervals} (move / (gap - 2 dt/3)); its limit is {v_max[i]:.4g} {vu[i]}",
                     )
                 )
     return problems
@@ -729,7 +765,7 @@ def check(spec: Spec) -> list[tuple[str, str]]:
         parameterize(rs.robot.n, time_grid(spec.task.period, cd.time_intervals, cd.gauss_points), windows, spec.task.periodic)
     except ValueError as exc:
         return [("task.waypoints", str(exc))]
-    return [] if rs.v_max is None else _speed_needed(spec, rs.q_bar, rs.v_max)
+    return [] if rs.v_max is None else _speed_needed(spec, rs.q_bar, rs.v_max, rs.robot.joint_types)
 
 
 STAGE = Stage(
@@ -752,6 +788,7 @@ STAGE = Stage(
         "pnsa_cli.springs.qp",
         "pnsa_cli.stages.common",
         "pnsa_cli.tolerances",
+        "pnsa_cli.units",
         "pnsa_cli.trajectory.blas",
         "pnsa_cli.trajectory.cost",
         "pnsa_cli.trajectory.designs",

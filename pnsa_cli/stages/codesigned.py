@@ -20,6 +20,12 @@ def sprung_joints(codesign_output: StageOutput) -> list[tuple[int, str]]:
     return [(int(j), str(n)) for j, n, s in zip(limits["joint"], limits["name"], limits["sprung"], strict=True) if s]
 
 
+def joint_types(codesign_output: StageOutput) -> list[str]:
+    """URDF type (revolute, continuous, prismatic) of joints 1..n, as the codesign stage's limits table lists them."""
+    limits = codesign_output.tables["limits"].frame.sort_values("joint")
+    return [str(t) for t in limits["type"]]
+
+
 def spring_nodes(codesign_output: StageOutput, design: str, trajectory: str, joint: int):
     """(Y_i, q_min, q_max, N) of one co-designed spring, from the nodes and springs tables."""
     nodes = codesign_output.tables["nodes"].frame
@@ -51,16 +57,31 @@ def joint_samples(codesign_output: StageOutput, design: str, trajectory: str, jo
     return sel.sort_values("t").reset_index(drop=True)
 
 
-def sprung_joint_names(spec) -> list[str] | None:
-    """URDF names of the joints the spec springs (robot.springs), or None when the URDF does not load
-    (the codesign stage's own check reports that); for the checks of the stages downstream."""
+def _spec_robot(spec):
+    """The spec's robot, or None when there is none or its URDF does not load (the codesign stage's own check says why)."""
     if spec.robot is None or spec.robot.urdf_xml is None:
         return None
     from pnsa_cli.robot.model import Robot
 
     try:
-        names = Robot.from_urdf_string(spec.robot.urdf_xml, ee_frame=spec.robot.end_effector).joint_names
+        return Robot.from_urdf_string(spec.robot.urdf_xml, ee_frame=spec.robot.end_effector)
     except ValueError:
         return None
+
+
+def sprung_joint_names(spec) -> list[str] | None:
+    """URDF names of the joints the spec springs (robot.springs), or None when the URDF does not load
+    (the codesign stage's own check reports that); for the checks of the stages downstream."""
+    robot = _spec_robot(spec)
+    if robot is None:
+        return None
     springs = spec.robot.springs
-    return list(names) if springs == "all" else [n for n in names if n in springs]
+    return list(robot.joint_names) if springs == "all" else [n for n in robot.joint_names if n in springs]
+
+
+def joint_type_of(spec, name: str) -> str | None:
+    """URDF type of the spec robot's joint `name` (None if the URDF does not load or has no such joint)."""
+    robot = _spec_robot(spec)
+    if robot is None or name not in robot.joint_names:
+        return None
+    return robot.joint_types[robot.joint_names.index(name)]

@@ -42,7 +42,7 @@ from pnsa_cli.spec import Spec
 from pnsa_cli.stages.actuator import calibrated_params
 from pnsa_cli.stages.codesign import STAGE as CODESIGN_STAGE
 from pnsa_cli.stages.codesign import codesign_robot, stop_windows
-from pnsa_cli.stages.codesigned import joint_samples, spring_function, sprung_joint_names, sprung_joints, trajectory_nodes
+from pnsa_cli.stages.codesigned import joint_samples, joint_type_of, spring_function, sprung_joint_names, sprung_joints, trajectory_nodes
 from pnsa_cli.stages.common import Stage
 from pnsa_cli.tolerances import EMU_EXACT_CHECK_POINTS, EMU_EXACT_CHECK_RTOL, EMU_LIMIT_RTOL, EMU_MAP_MARGIN
 from pnsa_cli.trajectory.cost import TrajectoryCost
@@ -653,6 +653,9 @@ def check(spec: Spec) -> list[tuple[str, str]]:
     if sprung is not None and spec.emulation.joint not in sprung:
         return [("emulation.joint", f"must name a sprung joint of the robot ({', '.join(sprung) or 'none is sprung'}), got "
                                     f"{spec.emulation.joint!r}")]  # fmt: skip
+    if sprung is not None and joint_type_of(spec, spec.emulation.joint) == "prismatic":
+        return [("emulation.joint", f"{spec.emulation.joint!r} is a prismatic joint: the PNSA is a rotary actuator and "
+                                    "emulation.transmission turns a joint angle into its angle; emulate a revolute joint's spring")]  # fmt: skip
     return []
 
 

@@ -12,120 +12,143 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from pnsa_cli.errors import DesignInfeasible
 from pnsa_cli.results import Check, Metric, StageOutput, Table
 from pnsa_cli.spec import Spec
-from pnsa_cli.stages.codesigned import spring_nodes, sprung_joint_names, sprung_joints
+from pnsa_cli.stages.codesigned import joint_types, spring_nodes, sprung_joint_names, sprung_joints
 from pnsa_cli.stages.common import Stage
 from pnsa_cli.tolerances import SPOOL_POLY_CONVEX_REL_TOL
+from pnsa_cli.units import column_unit, unit
+from pnsa_cli.units import per_joint as units_by_joint
 
 
 def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
-    """Both spools of every joint's antagonistic pair, their forward check and CAD outlines."""
+    """Both spools of every joint's antagonistic pair, their forward check and CAD outlines.
+
+    A joint whose pair cannot be made as specified (DesignInfeasible: the cable would go slack, the outline
+    would not be convex, a spool would reach its anchor) gets no outline and fails the `spool_realisable`
+    check with the reason; the other joints' spools are still made and judged."""
+    sp, up = spec.spool, inputs["codesign"]
+    joints = sprung_joints(up)
+    types = joint_types(up)
+    traj = up.tables["trajectory"].frame
+    traj = traj[(traj.design == sp.design) & (traj.trajectory == sp.trajectory)]
+    profiles, validation, metrics, files, notes, judged, impossible = [], [], [], {}, [], [], []
+    tick = progress("spools")
+    for k, ((joint, name), settings) in enumerate(zip(joints, sp.joints, strict=True)):
+        try:
+            made = _pair(sp, settings, up, traj, joint, name, types[joint - 1])
+        except DesignInfeasible as exc:
+            impossible.append((name, str(exc)))
+            notes.append(f"{name}: no spool pair as specified: {exc}")
+            tick(k + 1, len(joints))
+            continue
+        profiles += made.profiles
+        validation.append(made.validation)
+        files.update(made.files)
+        metrics += made.metrics
+        notes.append(made.note)
+        judged.append(made.facts)
+        tick(k + 1, len(joints))
+    sprung_types = [types[j - 1] for j, _ in joints]
+    names = [n for _, n in joints]
+    tables = {
+        "profiles": Table(
+            pd.concat(profiles, ignore_index=True) if profiles else pd.DataFrame({c: pd.Series(dtype=t) for c, t in _PROFILE_DTYPES.items()}),
+            {"joint": "", "spool": "variable|constant", "phi": "rad", "radius": "m", "x": "m", "y": "m", "elongation": "m", "force": "N"},
+            "spool contact curves: polar angle, radius, body-frame point, spring extension and force",
+        ),
+        "validation": Table(
+            pd.concat(validation, ignore_index=True) if validation
+            else pd.DataFrame({c: pd.Series(dtype=t) for c, t in _VALIDATION_DTYPES.items()}),
+            {"joint": "", "q": column_unit("position", sprung_types), "target_torque": column_unit("effort", sprung_types),
+             "realised_torque": column_unit("effort", sprung_types), "energy_torque": column_unit("effort", sprung_types)},
+            "forward check: the pair's torque (force on a prismatic joint) from the cable geometry against the designed spring",
+            units_by_joint({"q": "position", "target_torque": "effort", "realised_torque": "effort", "energy_torque": "effort"},
+                           sprung_types, names),
+        ),
+    }  # fmt: skip
+    checks = [Check(
+        "spool_realisable", "fail" if impossible else "pass",
+        "no spool pair as specified for " + "; ".join(f"{n} ({why})" for n, why in impossible) if impossible
+        else f"every sprung joint's spool pair was made ({', '.join(names)})",
+        float(len(impossible)), 0.0, "1",
+    )]  # fmt: skip
+    return StageOutput(tables=tables, metrics=metrics, notes=notes, files=files,
+                       checks=checks + (spool_checks(judged, spec.limits) if judged else []))
+
+
+_PROFILE_DTYPES = {"joint": "str", "spool": "str", "phi": "float64", "radius": "float64", "x": "float64", "y": "float64",
+                   "elongation": "float64", "force": "float64"}  # fmt: skip
+_VALIDATION_DTYPES = {"joint": "str", "q": "float64", "target_torque": "float64", "realised_torque": "float64", "energy_torque": "float64"}
+
+
+@dataclass(frozen=True)
+class _Made:
+    """One joint's spool pair as the stage reports it."""
+
+    profiles: list
+    validation: pd.DataFrame
+    files: dict
+    metrics: list
+    note: str
+    facts: _PairFacts
+
+
+def _pair(sp, settings, up: StageOutput, traj: pd.DataFrame, joint: int, name: str, joint_type: str) -> _Made:
+    """Synthesise, check and draw one sprung joint's antagonistic pair (Schmit & Okada Sec. 6)."""
     from pnsa_cli.spool import cad
     from pnsa_cli.spool.pair import check_pair, shift_constant, spring_for_pair_max_radius, synthesize_pair
     from pnsa_cli.spool.synthesis import spring_for_max_radius
     from pnsa_cli.springs.hermite import hermite_interpolate
 
-    sp, up = spec.spool, inputs["codesign"]
-    joints = sprung_joints(up)
-    traj = up.tables["trajectory"].frame
-    traj = traj[(traj.design == sp.design) & (traj.trajectory == sp.trajectory)]
-    profiles, validation, metrics, files, notes, judged = [], [], [], {}, [], []
-    tick = progress("spools")
-    for k, ((joint, name), settings) in enumerate(zip(joints, sp.joints, strict=True)):
-        y, spring_lo, spring_hi, n_int = spring_nodes(up, sp.design, sp.trajectory, joint)
-        q_lo, q_hi = spring_lo, spring_hi
-        if sp.range == "trajectory":
-            visited = traj[traj.joint == joint].q
-            q_lo, q_hi = max(q_lo, float(visited.min()) - sp.range_margin), min(q_hi, float(visited.max()) + sp.range_margin)
-        w_of = lambda q, y=y, a=spring_lo, b=spring_hi, n=n_int: hermite_interpolate(y, q, a, b, n)  # noqa: E731
-        q = np.linspace(q_lo, q_hi, sp.points)
-        w = w_of(q)
-        n = settings.reduction_ratio
-        c = shift_constant(w, margin=settings.shift_margin)
-        if settings.sized == "pair":
-            spring = spring_for_pair_max_radius(q, w, c, n=n, d=settings.anchor_distance, r_target=settings.max_radius,
-                                                x_0=settings.pre_extension, joint=name, n_points=sp.outline_points)  # fmt: skip
-        else:
-            spring = spring_for_max_radius(
-                n * q,
-                (c - w) / n,
-                settings.anchor_distance,
-                settings.max_radius,
-                joint=name,
-                x_0=settings.pre_extension,
-                gear=n,
-                n_points=sp.outline_points,
-            )
-        pair = synthesize_pair(q, w, spring, n=n, joint=name, c=c, n_points=sp.outline_points)
-        q_check = np.linspace(q_lo, q_hi, sp.check_points)
-        check = check_pair(pair, q_check, w_of(q_check))
-        peak = float(np.max(np.abs(check.w_target)))
-        for label, s in (("variable", pair.spool1), ("constant", pair.spool2)):
-            profiles.append(
-                pd.DataFrame(
-                    {
-                        "joint": name,
-                        "spool": label,
-                        "phi": s.phi,
-                        "radius": s.radius,
-                        "x": s.x,
-                        "y": s.y,
-                        "elongation": s.elongation,
-                        "force": s.force,
-                    }
-                )
-            )
-            files[f"{name}_{label}.dxf"] = cad.dxf_text(cad.spool_dxf(s.outline_x, s.outline_y, units="mm")).encode()
-            files[f"{name}_{label}.svg"] = cad.spool_svg(s.outline_x, s.outline_y, units="mm").encode()
-        validation.append(
-            pd.DataFrame(
-                {
-                    "joint": name,
-                    "q": check.q,
-                    "target_torque": check.w_target,
-                    "realised_torque": check.w_realised,
-                    "energy_torque": check.w_energy,
-                }
-            )
-        )
-        radii = np.concatenate([np.hypot(s.outline_x, s.outline_y) for s in (pair.spool1, pair.spool2)])
-        metrics += [
-            Metric(f"max_radius_{name}", float(radii.max()), "m", "largest radius of the pair's outlines"),
-            Metric(
-                f"min_radius_{name}", float(np.min([pair.spool1.radius.min(), pair.spool2.radius.min()])), "m", "smallest contact radius"
-            ),
-            Metric(f"torque_error_max_{name}", check.max_rel_error, "1", "max |realised - target| / peak |target| (forward model)"),
-            Metric(f"torque_error_rms_{name}", check.rms_rel_error, "1", "RMS error relative to the peak"),
-            Metric(
-                f"spring_elongation_max_{name}",
-                float(max(pair.spool1.elongation.max(), pair.spool2.elongation.max())),
-                "m",
-                "largest extension of the linear spring beyond its pre-extension",
-            ),
-            Metric(f"spring_stiffness_{name}", spring.k_s, "N/m", "linear spring chosen for the target size"),
-            Metric(f"shift_{name}", c, "Nm", "constant torque of the counter spool (S13)"),
-        ]
-        notes.append(
-            f"{name}: q in [{q_lo:.3f}, {q_hi:.3f}] rad, n = {n:g}, k_s = {spring.k_s:.4g} N/m, pre-extension "
-            f"{settings.pre_extension * 1e3:.0f} mm; radius {radii.min() * 1e3:.1f}-{radii.max() * 1e3:.1f} mm; forward torque "
-            f"error {100 * check.max_rel_error:.3g} % of the {peak:.3g} Nm peak."
-        )
-        judged.append(_PairFacts(name, settings, pair, check.max_rel_error, peak))
-        tick(k + 1, len(joints))
-    tables = {
-        "profiles": Table(
-            pd.concat(profiles, ignore_index=True),
-            {"joint": "", "spool": "variable|constant", "phi": "rad", "radius": "m", "x": "m", "y": "m", "elongation": "m", "force": "N"},
-            "spool contact curves: polar angle, radius, body-frame point, spring extension and force",
-        ),
-        "validation": Table(
-            pd.concat(validation, ignore_index=True),
-            {"joint": "", "q": "rad", "target_torque": "Nm", "realised_torque": "Nm", "energy_torque": "Nm"},
-            "forward check: the pair's torque from the cable geometry against the designed spring",
-        ),
-    }
-    return StageOutput(tables=tables, metrics=metrics, notes=notes, files=files, checks=spool_checks(judged, spec.limits))
+    q_unit, w_unit = unit("position", joint_type), unit("effort", joint_type)
+    y, spring_lo, spring_hi, n_int = spring_nodes(up, sp.design, sp.trajectory, joint)
+    q_lo, q_hi = spring_lo, spring_hi
+    if sp.range == "trajectory":
+        visited = traj[traj.joint == joint].q
+        q_lo, q_hi = max(q_lo, float(visited.min()) - sp.range_margin), min(q_hi, float(visited.max()) + sp.range_margin)
+    w_of = lambda q, y=y, a=spring_lo, b=spring_hi, n=n_int: hermite_interpolate(y, q, a, b, n)  # noqa: E731
+    q = np.linspace(q_lo, q_hi, sp.points)
+    w = w_of(q)
+    n = settings.reduction_ratio
+    c = shift_constant(w, margin=settings.shift_margin)
+    if settings.sized == "pair":
+        spring = spring_for_pair_max_radius(q, w, c, n=n, d=settings.anchor_distance, r_target=settings.max_radius,
+                                            x_0=settings.pre_extension, joint=name, n_points=sp.outline_points, q_unit=q_unit)  # fmt: skip
+    else:
+        spring = spring_for_max_radius(n * q, (c - w) / n, settings.anchor_distance, settings.max_radius, joint=name,
+                                       x_0=settings.pre_extension, gear=n, n_points=sp.outline_points, q_unit=q_unit)  # fmt: skip
+    pair = synthesize_pair(q, w, spring, n=n, joint=name, c=c, n_points=sp.outline_points, q_unit=q_unit)
+    q_check = np.linspace(q_lo, q_hi, sp.check_points)
+    check = check_pair(pair, q_check, w_of(q_check))
+    peak = float(np.max(np.abs(check.w_target)))
+    profiles, files = [], {}
+    for label, s in (("variable", pair.spool1), ("constant", pair.spool2)):
+        profiles.append(pd.DataFrame({"joint": name, "spool": label, "phi": s.phi, "radius": s.radius, "x": s.x, "y": s.y,
+                                      "elongation": s.elongation, "force": s.force}))  # fmt: skip
+        files[f"{name}_{label}.dxf"] = cad.dxf_text(cad.spool_dxf(s.outline_x, s.outline_y, units="mm")).encode()
+        files[f"{name}_{label}.svg"] = cad.spool_svg(s.outline_x, s.outline_y, units="mm").encode()
+    validation = pd.DataFrame({"joint": name, "q": check.q, "target_torque": check.w_target, "realised_torque": check.w_realised,
+                               "energy_torque": check.w_energy})  # fmt: skip
+    radii = np.concatenate([np.hypot(s.outline_x, s.outline_y) for s in (pair.spool1, pair.spool2)])
+    metrics = [
+        Metric(f"max_radius_{name}", float(radii.max()), "m", "largest radius of the pair's outlines"),
+        Metric(f"min_radius_{name}", float(np.min([pair.spool1.radius.min(), pair.spool2.radius.min()])), "m", "smallest contact radius"),
+        Metric(f"torque_error_max_{name}", check.max_rel_error, "1", "max |realised - target| / peak |target| (forward model)"),
+        Metric(f"torque_error_rms_{name}", check.rms_rel_error, "1", "RMS error relative to the peak"),
+        Metric(f"spring_elongation_max_{name}", float(max(pair.spool1.elongation.max(), pair.spool2.elongation.max())), "m",
+               "largest extension of the linear spring beyond its pre-extension"),
+        Metric(f"spring_stiffness_{name}", spring.k_s, "N/m", "linear spring chosen for the target size"),
+        Metric(f"shift_{name}", c, w_unit, "constant torque of the counter spool (S13)"),
+    ]  # fmt: skip
+    ratio = f"n = {n:g}" if unit("spool_ratio", joint_type) == "1" else f"n = {n:g} rad/m"
+    note = (
+        f"{name}: q in [{q_lo:.3f}, {q_hi:.3f}] {q_unit}, {ratio}, k_s = {spring.k_s:.4g} N/m, pre-extension "
+        f"{settings.pre_extension * 1e3:.0f} mm; radius {radii.min() * 1e3:.1f}-{radii.max() * 1e3:.1f} mm; forward torque "
+        f"error {100 * check.max_rel_error:.3g} % of the {peak:.3g} {w_unit} peak."
+    )
+    return _Made(profiles, validation, files, metrics, note, _PairFacts(name, settings, pair, check.max_rel_error, peak, w_unit))
 
 
 @dataclass(frozen=True)
@@ -136,7 +159,8 @@ class _PairFacts:
     settings: Any
     pair: Any
     torque_error: float  # max |realised - target| / peak |target| of the forward check
-    peak: float  # [Nm]
+    peak: float  # [Nm], [N] on a prismatic joint
+    peak_unit: str = "Nm"
 
 
 def outline_concavity(x: np.ndarray, y: np.ndarray) -> float:
@@ -193,9 +217,9 @@ def spool_checks(pairs: list[_PairFacts], limits) -> list[Check]:
     ok = bad.torque_error <= limit
     checks.append(Check(
         "torque_error", "pass" if ok else "fail",
-        f"the spools' torque from the cable geometry stays within {bad.torque_error:.2%} of the {bad.peak:.3g} Nm peak "
+        f"the spools' torque from the cable geometry stays within {bad.torque_error:.2%} of the {bad.peak:.3g} {bad.peak_unit} peak "
         f"(worst joint {bad.joint}; limit {limit:.0%})" if ok
-        else f"the {bad.joint} spools miss the designed torque by {bad.torque_error:.1%} of the {bad.peak:.3g} Nm peak "
+        else f"the {bad.joint} spools miss the designed torque by {bad.torque_error:.1%} of the {bad.peak:.3g} {bad.peak_unit} peak "
         f"(limit {limit:.0%})",
         bad.torque_error, limit, "1",
     ))  # fmt: skip
@@ -220,6 +244,7 @@ STAGE = Stage(
     tables=("profiles", "validation"),
     code=(
         "pnsa_cli.robot.model",
+        "pnsa_cli.robot.urdf_check",
         "pnsa_cli.spool.cad",
         "pnsa_cli.spool.forward",
         "pnsa_cli.spool.pair",
@@ -228,6 +253,7 @@ STAGE = Stage(
         "pnsa_cli.stages.codesigned",
         "pnsa_cli.stages.common",
         "pnsa_cli.tolerances",
+        "pnsa_cli.units",
     ),
     check=check,
 )

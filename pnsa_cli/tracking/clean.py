@@ -385,7 +385,7 @@ def mark_points_removed(sweep_dir: Path, run_ids: list[str]) -> str:
     frame.loc[hit, "status"] = "removed"
     meta = store.table_metadata(path)
     store.write_table(path, store.Table(frame, table.units, table.description), **{k[len("pnsa."):]: v for k, v in meta.items()
-                                                                                    if k not in ("pnsa.units", "pnsa.description")})
+                                                                                    if k not in ("pnsa.units", "pnsa.joint_units", "pnsa.description")})
     info = store.read_json(sweep_dir / runs.SWEEP_FILE)
     info["removed"] = int((frame["status"] == "removed").sum())
     points = sorted(int(p) for p in frame.loc[hit, "point"])

@@ -313,6 +313,8 @@ def _arrow_table(table: Table, meta: dict[str, str]) -> pa.Table:
     fields = [f.with_metadata({b"unit": table.units[f.name].encode()}) for f in arrow.schema]
     metadata = dict(arrow.schema.metadata or {})
     metadata[b"pnsa.units"] = json.dumps(table.units).encode()
+    if table.joint_units:
+        metadata[b"pnsa.joint_units"] = json.dumps(table.joint_units).encode()
     metadata[b"pnsa.description"] = table.description.encode()
     for key, value in meta.items():
         metadata[f"pnsa.{key}".encode()] = value.encode()
@@ -336,7 +338,8 @@ def read_table(path: str | Path) -> Table:
     frame = arrow.to_pandas()
     for col in frame.columns:
         units.setdefault(col, arrow.schema.field(col).metadata.get(b"unit", b"").decode() if arrow.schema.field(col).metadata else "")
-    return Table(frame, units, meta.get(b"pnsa.description", b"").decode())
+    joint_units = json.loads(meta.get(b"pnsa.joint_units", b"{}"))
+    return Table(frame, units, meta.get(b"pnsa.description", b"").decode(), joint_units)
 
 
 def table_metadata(path: str | Path) -> dict[str, str]:

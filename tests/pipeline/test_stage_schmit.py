@@ -79,8 +79,9 @@ def test_codesign_tables_have_the_documented_columns_and_units(run):
         "nodes": {"design": None, "trajectory": None, "vector": None, "value": None},
         "table2": {"design": None, "trajectory": None, "joint": None, "mean_abs_u": "Nm", "paper_mean_abs_u": "Nm",
                    "peak_speed": "rad/s", "peak_abs_u": "Nm"},
-        "limits": {"joint": None, "q_min": "rad (m if prismatic)", "q_max": "rad (m if prismatic)", "v_max": "rad/s (m/s if prismatic)",
-                   "v_max_source": None, "sprung": "bool", "effort_max": "Nm (N if prismatic)", "transmission": "1"},
+        # the paper arm's joints are all revolute: every column has the one unit (a prismatic joint's are m, N, ...)
+        "limits": {"joint": None, "q_min": "rad", "q_max": "rad", "v_max": "rad/s",
+                   "v_max_source": None, "sprung": "bool", "effort_max": "Nm", "transmission": "1"},
     }
     for name, cols in documented.items():
         t = store.read_table(run.dir / "codesign" / f"{name}.parquet")

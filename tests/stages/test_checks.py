@@ -199,10 +199,20 @@ def test_codesign_effort_and_convergence_fail():
     assert c.status == "fail" and c.value > 1 and "N m" in c.message
 
 
+def _revolute_robot(names):
+    """What codesign._checks reads of a Robot, for revolute joints in [-1, 1] rad without effort limits."""
+    import dataclasses
+
+    n = len(names)
+    fields = ["n", "joint_names", "joint_types", "effort_max", "q_lower", "q_upper", "effort_units", "velocity_units", "position_units"]
+    return dataclasses.make_dataclass("Robot", fields)(
+        n, tuple(names), ("revolute",) * n, np.full(n, np.inf), np.full(n, -1.0), np.full(n, 1.0), ("N m",) * n, ("rad/s",) * n, ("rad",) * n
+    )
+
+
 def test_velocity_and_range_checks_fail_on_a_trajectory_beyond_its_bounds():
     """The optimiser imposes (3) and the spring range; the checks verify it: fed a result whose peak speed exceeds
     its bound, and whose elbow leaves the URDF range (a codesign.spring_range wider than the joint limits), they fail."""
-    import dataclasses
 
     from pnsa_cli.stages import codesign
 
@@ -219,9 +229,7 @@ def test_velocity_and_range_checks_fail_on_a_trajectory_beyond_its_bounds():
         q = np.array([[0.0, 0.0, 0.0], [0.0, 0.2, 1.3], [0.0, 0.0, 0.9], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
         peak_speed = np.array([1.0, 2.5, 0.5])
 
-    robot = dataclasses.make_dataclass("Robot", ["n", "joint_names", "effort_max", "q_lower", "q_upper"])(
-        3, ("yaw", "shoulder", "elbow"), np.full(3, np.inf), np.full(3, -1.0), np.full(3, 1.0)
-    )
+    robot = _revolute_robot(("yaw", "shoulder", "elbow"))
     checks = {c.name: c for c in codesign._checks(Comp(R(), np.array([2.0, 2.0, 2.0])), robot, ("nonlinear", "optimal"), None, None)}
     v = checks["velocity_limit"]
     assert v.status == "fail" and v.value == pytest.approx(1.25) and "shoulder 2.5 > 2 rad/s" in v.message
@@ -285,9 +293,7 @@ def test_an_unconverged_comparison_design_warns_and_the_codesign_fails():
         def get(self, trajectory, design):
             return next(r for r in self.results if r.design == design)
 
-    robot = dataclasses.make_dataclass("Robot", ["n", "joint_names", "effort_max", "q_lower", "q_upper"])(
-        1, ("j",), np.full(1, np.inf), np.full(1, -1.0), np.full(1, 1.0)
-    )
+    robot = _revolute_robot(("j",))
     design = ("nonlinear", "optimal")
     status = {
         ok: next(c for c in codesign._checks(Comp([result("none", False), result("nonlinear", ok)]), robot, design, None, None)

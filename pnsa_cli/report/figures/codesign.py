@@ -22,6 +22,7 @@ from pnsa_cli.report.figures.common import (
     outside_legend,
 )
 from pnsa_cli.results import StageOutput
+from pnsa_cli.units import display, unit
 
 _DESIGN_COLORS = {"none": "tab:gray", "linear": "tab:blue", "nonlinear": "tab:red"}
 _DESIGNS = ("none", "linear", "nonlinear")
@@ -30,6 +31,31 @@ _TRAJECTORIES = ("initial", "optimal")
 
 def _joints(outs: Sequence[StageOutput]) -> list[int]:
     return sorted({int(j) for o in outs for j in o.tables["trajectory"].frame.joint.unique()})
+
+
+def _sprung(outs: Sequence[StageOutput]) -> list[int]:
+    """The joints with a spring in every run drawn (an unsprung joint has no spring panel to show)."""
+    return sorted(set.intersection(*(set(int(j) for j in o.tables["springs"].frame.joint.unique()) for o in outs)))
+
+
+def _type(out: StageOutput, j: int) -> str:
+    """Joint j's URDF type (revolute, continuous, prismatic), from the limits table."""
+    lim = out.tables["limits"].frame
+    return str(lim.loc[lim.joint == j, "type"].iloc[0])
+
+
+def _q(out: StageOutput, j: int, q) -> np.ndarray:
+    """Joint coordinates as drawn: degrees for an angle, mm for a length (units.display)."""
+    return np.asarray(q, float) * display(_type(out, j))[0]
+
+
+def _q_label(out: StageOutput, j: int | None, name: str = "q") -> str:
+    sub = f"$q_{j}$" if j is not None and name == "q" else name
+    return f"{sub} [{display(_type(out, j))[1]}]" if j is not None else f"{name} [deg]"
+
+
+def _effort(out: StageOutput, j: int) -> str:
+    return unit("effort", _type(out, j))
 
 
 def waypoint_labels(wp: pd.DataFrame, decimals: int = 9) -> list[tuple[str, float, float, float]]:
@@ -58,10 +84,10 @@ def _fig3_plot(canvas: Canvas, out: StageOutput, style: Style) -> None:
     tr = out.tables["trajectory"].frame
     for j, ax in canvas.axes.items():
         sel = tr[(tr.joint == j) & (tr.design == "none") & (tr.trajectory == "initial")]
-        ax.plot(sel.t, np.degrees(sel.q), color="k", ls=style.line("--"), lw=style.width(1.3, True), label=style.label("initial"))
+        ax.plot(sel.t, _q(out, j, sel.q), color="k", ls=style.line("--"), lw=style.width(1.3, True), label=style.label("initial"))
         for d in _DESIGNS:
             sel = tr[(tr.joint == j) & (tr.design == d) & (tr.trajectory == "optimal")]
-            ax.plot(sel.t, np.degrees(sel.q), color=_DESIGN_COLORS[d], ls=style.ls, label=style.label(f"optimal, {d} spring"))
+            ax.plot(sel.t, _q(out, j, sel.q), color=_DESIGN_COLORS[d], ls=style.ls, label=style.label(f"optimal, {d} spring"))
 
 
 def _fig3_finish(canvas: Canvas, outs: Sequence[StageOutput]) -> None:
@@ -70,7 +96,7 @@ def _fig3_finish(canvas: Canvas, outs: Sequence[StageOutput]) -> None:
     for j, ax in canvas.axes.items():
         for w in wp.itertuples():
             ax.axvspan(w.t1, max(w.t2, w.t1 + 0.05), color="0.85", zorder=0)
-        ax.set_ylabel(f"$q_{j}$ [deg]")
+        ax.set_ylabel(_q_label(outs[-1], j))
     axes[-1].set_xlabel("time [s]")
     handles, labels = axes[0].get_legend_handles_labels()
     handles.append(Patch(color="0.85"))
@@ -112,7 +138,7 @@ def _fig4_finish(canvas: Canvas, outs: Sequence[StageOutput]) -> None:
 
 
 def _fig5_make(outs: Sequence[StageOutput]) -> Canvas:
-    joints = _joints(outs)
+    joints = _sprung(outs)
     fig = Figure(figsize=(9.6, 2.5 * len(joints) + 0.4), layout="constrained")
     axes = np.atleast_2d(fig.subplots(len(joints), 2))
     return Canvas(fig, dict(zip(joints, axes, strict=True)))
@@ -123,12 +149,12 @@ def _fig5_plot(canvas: Canvas, out: StageOutput, style: Style) -> None:
     nodes = out.tables["nodes"].frame
     for j, row in canvas.axes.items():
         sel = sp[(sp.joint == j) & (sp.design == "nonlinear") & (sp.trajectory == "optimal")]
-        row[0].plot(np.degrees(sel.q), -sel.w, color="tab:red", ls=style.ls)
+        row[0].plot(_q(out, j, sel.q), -sel.w, color="tab:red", ls=style.ls)
         y_rows = nodes[(nodes.vector == "Y") & (nodes.joint == j) & (nodes.design == "nonlinear") & (nodes.trajectory == "optimal")]
         n_nodes = len(y_rows) // 2  # Y holds (f_j, s_j dq) per node (25)
         if len(sel) and not style.overlay:
             for qn in np.linspace(sel.q.min(), sel.q.max(), max(2, n_nodes)):
-                row[0].axvline(np.degrees(qn), color="0.6", ls="--", lw=0.7)
+                row[0].axvline(_q(out, j, qn), color="0.6", ls="--", lw=0.7)
         tsel = tr[(tr.joint == j) & (tr.design == "nonlinear") & (tr.trajectory == "optimal")]
         row[1].plot(tsel.t, tsel.w, color="tab:red", ls=style.ls, label=style.label("spring w"))
         row[1].plot(tsel.t, tsel.u, color="tab:blue", ls=style.ls, label=style.label("actuator u"))
@@ -138,8 +164,9 @@ def _fig5_plot(canvas: Canvas, out: StageOutput, style: Style) -> None:
 def _fig5_finish(canvas: Canvas, outs: Sequence[StageOutput]) -> None:
     rows = list(canvas.axes.items())
     for j, row in rows:
-        row[0].set(xlabel=f"$q_{j}$ [deg]", ylabel=f"restoring torque $-w_{j}$ [Nm]")
-        row[1].set(xlabel="time [s]", ylabel=f"joint {j} torque [Nm]")
+        force = "torque" if _effort(outs[-1], j) == "Nm" else "force"
+        row[0].set(xlabel=_q_label(outs[-1], j), ylabel=f"restoring {force} $-w_{j}$ [{_effort(outs[-1], j)}]")
+        row[1].set(xlabel="time [s]", ylabel=f"joint {j} {force} [{_effort(outs[-1], j)}]")
     handles, labels = rows[0][1][1].get_legend_handles_labels()
     if len(outs) == 1:
         handles.append(key_line(color="0.6", ls="--", lw=0.7))
@@ -160,16 +187,19 @@ def _fig6_make(outs: Sequence[StageOutput]) -> Canvas:
 
 def _fig6_plot(canvas: Canvas, out: StageOutput, style: Style) -> None:
     lam = out.tables["lambda_sweep"].frame
+    j = int(lam.joint.iloc[0]) if len(lam) else None
+    lam_unit = out.tables["lambda_sweep"].units["lambda"].replace("^4", "$^4$")
     for value, grp in lam.groupby("lambda", sort=True):
-        canvas.axes.plot(np.degrees(grp.q), -grp.w, color=canvas.ctx["colors"][float(value)], ls=style.ls,
-                         label=style.label(f"$\\lambda$ = {value:g} s rad$^4$"))
+        canvas.axes.plot(_q(out, j, grp.q), -grp.w, color=canvas.ctx["colors"][float(value)], ls=style.ls,
+                         label=style.label(f"$\\lambda$ = {value:g} {lam_unit}"))
 
 
 def _fig6_finish(canvas: Canvas, outs: Sequence[StageOutput]) -> None:
     lam = outs[-1].tables["lambda_sweep"].frame
+    j = int(lam.joint.iloc[0]) if len(lam) else None
     canvas.axes.set(
-        xlabel=f"$q_{int(lam.joint.iloc[0])}$ [deg]" if len(lam) else "q [deg]",
-        ylabel="restoring torque -w [Nm]",
+        xlabel=_q_label(outs[-1], j),
+        ylabel=f"restoring {'torque' if j is None or _effort(outs[-1], j) == 'Nm' else 'force'} -w [{'Nm' if j is None else _effort(outs[-1], j)}]",
         title="Fig. 6: nonlinearity tuned by the curvature penalty (Schmit 2012)",
     )
     outside_legend(canvas.axes, title="curvature penalty")
@@ -193,24 +223,27 @@ def _fig7_make(outs: Sequence[StageOutput]) -> Canvas:
 def _fig7_plot(canvas: Canvas, out: StageOutput, style: Style) -> None:
     cs_all = out.tables["constrained_spring"].frame
     pts_all = out.tables["stiffness_points"].frame
+    scale = 180.0 / np.pi if out.tables["constrained_spring"].units["q"] == "rad" else 1e3  # deg or mm (units.display)
     for kind, ax in canvas.axes.items():
         cs, pts = cs_all[cs_all.trajectory == kind], pts_all[pts_all.trajectory == kind]
-        ax.plot(np.degrees(cs.q), -cs.w_unconstrained, color="0.6", ls=style.ls, label=style.label("unconstrained"))
-        ax.plot(np.degrees(cs.q), -cs.w, color="k", ls=style.ls, label=style.label("with stiffness bounds"))
+        ax.plot(scale * cs.q, -cs.w_unconstrained, color="0.6", ls=style.ls, label=style.label("unconstrained"))
+        ax.plot(scale * cs.q, -cs.w, color="k", ls=style.ls, label=style.label("with stiffness bounds"))
         span = 0.08 * (cs.q.max() - cs.q.min())
         for p in pts.itertuples():
             qq = np.array([p.q - span, p.q + span])
             color, own = ("tab:red", "-.") if p.active else ("tab:blue", ":")
-            ax.plot(np.degrees(qq), -(p.w - p.stiffness * (qq - p.q)), color=color, ls=style.line(own), lw=style.width(1.5, True))
+            ax.plot(scale * qq, -(p.w - p.stiffness * (qq - p.q)), color=color, ls=style.line(own), lw=style.width(1.5, True))
             canvas.ctx.setdefault("active", set()).add(bool(p.active))
 
 
 def _fig7_finish(canvas: Canvas, outs: Sequence[StageOutput]) -> None:
     axes = list(canvas.axes.items())
+    units = outs[-1].tables["constrained_spring"].units
+    linear = units["q"] == "m"
     for kind, ax in axes:
         title = "Fig. 7: spring with local stiffness constraints" if kind == "fixed" else "Beyond Fig. 7: trajectory co-optimised with the bounds"
-        ax.set(xlabel="q [deg]", title=title)
-    axes[0][1].set_ylabel("restoring torque -w [Nm]")
+        ax.set(xlabel=f"q [{'mm' if linear else 'deg'}]", title=title)
+    axes[0][1].set_ylabel(f"restoring {'force' if linear else 'torque'} -w [{units['w']}]")
     handles, labels = axes[0][1].get_legend_handles_labels()
     overlay = len(outs) > 1
     for active in sorted(canvas.ctx.get("active", set()), reverse=True):  # a key only for what is drawn
@@ -225,11 +258,18 @@ def _fig7_finish(canvas: Canvas, outs: Sequence[StageOutput]) -> None:
 # Table 2 as bars
 
 
+_TABLE2_COLUMNS = 4  # bar panels per row: beyond it the design labels of neighbouring panels overlap
+
+
 def _table2_make(outs: Sequence[StageOutput]) -> Canvas:
     joints = _joints(outs)
-    fig = Figure(figsize=(9.6, 3.8), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(1, len(joints)))
-    return Canvas(fig, dict(zip(joints, axes, strict=True)))
+    cols = min(len(joints), _TABLE2_COLUMNS)
+    rows = -(-len(joints) // cols)
+    fig = Figure(figsize=(9.6, 3.5 * rows + 0.3), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows, cols)).ravel()
+    for ax in axes[len(joints):]:
+        ax.set_visible(False)
+    return Canvas(fig, dict(zip(joints, axes, strict=False)))
 
 
 _GROUPS = [(t, d) for t in _TRAJECTORIES for d in _DESIGNS]
@@ -258,7 +298,7 @@ def _table2_finish(canvas: Canvas, outs: Sequence[StageOutput]) -> None:
             ax.bar(x + pos, sel.paper_mean_abs_u, width, color="0.6", label="Schmit 2012, Table 2")
         ax.set_xticks(x, [f"{d}, {t}" for t, d in _GROUPS], fontsize=7, rotation=35, ha="right", rotation_mode="anchor")
         ax.set_xlabel("spring design / trajectory")
-        ax.set_ylabel(f"mean |u{j}| [Nm]")
+        ax.set_ylabel(f"mean |u{j}| [{_effort(outs[-1], j)}]")
     first = next(iter(canvas.axes.values()))
     handles, labels = first.get_legend_handles_labels()
     figure_legend(canvas.fig, handles, labels)

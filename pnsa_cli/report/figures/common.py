@@ -26,7 +26,7 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from pnsa_cli.results import StageOutput  # noqa: E402
+from pnsa_cli.results import StageOutput, Table  # noqa: E402
 
 plt.rcParams.update({"figure.dpi": 100, "axes.grid": True, "grid.alpha": 0.3, "font.size": 9, "legend.fontsize": 8})
 
@@ -262,3 +262,14 @@ def zoom_if_wide(ax: plt.Axes, values: np.ndarray, ratio: float = 20.0) -> plt.A
     ins.set_title("zoom on the sign change", fontsize=7)
     ax.indicate_inset_zoom(ins, edgecolor="0.5")
     return ins
+
+
+def joint_unit(table: Table, column: str, joint: object) -> str:
+    """The unit of ``column`` on the rows of ``joint`` (a long table of joints of several kinds keeps
+    per-joint units, pnsa_cli.units.per_joint; otherwise the column's unit holds for every row)."""
+    return table.joint_units.get(column, {}).get(str(joint), table.units[column])
+
+
+def coordinate_axis(unit_si: str) -> tuple[float, str]:
+    """(scale, unit) a joint coordinate in ``unit_si`` (rad or m) is drawn in: degrees or millimetres."""
+    return (1e3, "mm") if unit_si == "m" else (180.0 / np.pi, "deg")

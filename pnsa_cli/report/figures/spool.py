@@ -4,10 +4,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import numpy as np
 from matplotlib.figure import Figure
 
-from pnsa_cli.report.figures.common import Canvas, FigureDef, Style, draw_overlay, draw_single, legend_if_any
+from pnsa_cli.report.figures.common import Canvas, FigureDef, Style, coordinate_axis, draw_overlay, draw_single, joint_unit, legend_if_any
 from pnsa_cli.results import StageOutput
 
 _SPOOL_COLORS = {"variable": "tab:blue", "constant": "tab:orange"}
@@ -23,8 +22,9 @@ def _plot(joint: str):
         ax1, ax2 = canvas.axes
         pr, va = out.tables["profiles"].frame, out.tables["validation"].frame
         sel = va[va.joint == joint]
-        ax1.plot(np.degrees(sel.q), sel.target_torque, color="k", ls=style.ls, label=style.label("designed spring w"))
-        ax1.plot(np.degrees(sel.q), sel.realised_torque, color="tab:red", ls=style.line("--"), lw=style.width(1.5, True),
+        scale = coordinate_axis(joint_unit(out.tables["validation"], "q", joint))[0]
+        ax1.plot(scale * sel.q, sel.target_torque, color="k", ls=style.ls, label=style.label("designed spring w"))
+        ax1.plot(scale * sel.q, sel.realised_torque, color="tab:red", ls=style.line("--"), lw=style.width(1.5, True),
                  label=style.label("spool pair (forward model)"))
         for spool, color in _SPOOL_COLORS.items():
             s = pr[(pr.joint == joint) & (pr.spool == spool)]
@@ -38,7 +38,11 @@ def _finish(joint: str, title: str):
         ax1, ax2 = canvas.axes
         ax2.plot(0, 0, "k+", ms=8, label="joint axis")
         ax2.set_aspect("equal", adjustable="datalim")
-        ax1.set(xlabel="joint angle q [deg]", ylabel="spring torque [Nm]", title="torque profile")
+        table = outs[-1].tables["validation"]
+        shown = coordinate_axis(joint_unit(table, "q", joint))[1]
+        effort = joint_unit(table, "target_torque", joint)
+        what = ("joint angle", "spring torque") if effort == "Nm" else ("joint position", "spring force")
+        ax1.set(xlabel=f"{what[0]} q [{shown}]", ylabel=f"{what[1]} [{effort}]", title=f"{what[1].split()[1]} profile")
         ax2.set(xlabel="x [mm]", ylabel="y [mm]", title="spool outlines (body frame)")
         legend_if_any(ax1, loc="best")
         legend_if_any(ax2, loc="best")
