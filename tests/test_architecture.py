@@ -26,7 +26,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
     "spec": ("pnsa_cli.spec",),
     "numerics": (
         "pnsa_cli.mechanisms", "pnsa_cli.springs", "pnsa_cli.robot", "pnsa_cli.trajectory", "pnsa_cli.spool",
-        "pnsa_cli.dynamics", "pnsa_cli.emulation",
+        "pnsa_cli.dynamics", "pnsa_cli.emulation", "pnsa_cli.simulation",
     ),
     "base": ("pnsa_cli.results", "pnsa_cli.errors", "pnsa_cli.tolerances", "pnsa_cli.papers", "pnsa_cli"),
 }  # fmt: skip
