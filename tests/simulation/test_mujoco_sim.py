@@ -334,7 +334,7 @@ def test_a_pd_loop_holds_the_open_loop_unstable_paper_arm_on_its_design():
     xml = URDFS["schmit2012-arm.urdf"]
     robot = Robot.from_urdf_string(xml)
     design = initial_design(xml, robot, table1_windows(robot), 20.0, 20, robot.q_lower, robot.q_upper, 10)
-    res = MujocoRobot(xml, robot.joint_names).simulate(design.reference(), design.springs(), kp=100.0, kd=10.0, cycles=1)
+    res = MujocoRobot(xml, robot.joint_names).simulate(design.reference(), design.springs(), kp=100.0, kd=10.0, cycles=1, dt=2e-3)
     assert np.max(res.peak_error_all) < 1e-3
     assert rel_err(res.u, design.u(res.t + 0.5 * res.dt)) < 0.01
     assert np.max(np.abs(res.u_fb)) < 0.01 * np.max(np.abs(res.u))
