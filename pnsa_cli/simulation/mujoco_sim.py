@@ -648,9 +648,11 @@ class MujocoRobot:
         Q, V = np.empty((K + 1, n)), np.empty((K + 1, n))
         U_fb, U, W = np.empty((K, n)), np.empty((K, n)), np.zeros((K, n))
         qpos, qvel, applied = d.qpos, d.qvel, d.qfrc_applied
+        warnings: list[str] = []  # MuJoCo's, which it would otherwise print and append to MUJOCO_LOG.TXT in the cwd
         with _CALLBACK_LOCK:
-            previous = mujoco.get_mjcb_passive()
+            previous, previous_warning = mujoco.get_mjcb_passive(), mujoco.get_mju_user_warning()
             mujoco.set_mjcb_passive(passive)
+            mujoco.set_mju_user_warning(lambda message: warnings.append(str(message)))
             try:
                 for k in range(K):
                     j = k % steps
@@ -666,13 +668,12 @@ class MujocoRobot:
                         W[k, i] = scale * fn(float(qpos[adr]))
                     mujoco.mj_step(m, d)
                     if (j == steps - 1 or k % 256 == 255) and _diverged(d):
-                        raise NumericsError(
-                            f"the MuJoCo simulation diverged by t = {(k + 1) * h:.6g} s (non-finite or huge state or "
-                            "acceleration); lower the PD gains or the time step"
-                        )
+                        said = f" (MuJoCo: {warnings[0].strip()})" if warnings else ""
+                        raise NumericsError(f"the MuJoCo simulation diverged by t = {(k + 1) * h:.6g} s{said}; lower the PD gains or the time step")
                 Q[K], V[K] = qpos[qa], qvel[da]
             finally:
                 mujoco.set_mjcb_passive(previous)
+                mujoco.set_mju_user_warning(previous_warning)
         tile = lambda a: np.tile(a, (int(cycles), 1))  # noqa: E731
         q_ref_all, qd_ref_all = tile(q_ref), tile(qd_ref)
         err = Q[:K] - q_ref_all

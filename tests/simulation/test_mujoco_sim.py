@@ -374,9 +374,12 @@ def test_a_torque_limit_clips_the_motor_and_counts_the_saturated_steps(pendulum)
     assert res.saturated[0] == pytest.approx(np.mean(np.abs(res.u[:, 0]) >= limit * (1 - 1e-12)))
 
 
-def test_an_unstable_loop_is_reported_not_returned(pendulum):
-    with pytest.raises(NumericsError, match="diverged"):
+def test_an_unstable_loop_is_reported_not_returned(pendulum, tmp_path, monkeypatch, capfd):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(NumericsError, match=r"diverged by t = .* s \(MuJoCo: Nan, Inf or huge value in QACC"):
         MujocoRobot(PENDULUM, ["pivot"]).simulate(pendulum.reference(), pendulum.springs(), kp=1e9, kd=1e6, cycles=1)
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists() and "WARNING" not in capfd.readouterr().err  # said once, in the error
+    assert mujoco.get_mju_user_warning() is None and mujoco.get_mjcb_passive() is None  # MuJoCo's globals given back
 
 
 # ------------------------------------------------------------------------------------------------ perturbations
