@@ -95,21 +95,20 @@ def _floats(text: str | None, count: int) -> list[float]:
     return [0.0] * count if text is None else [float(v) for v in text.split()]
 
 
-def _link_inertias(root: ET.Element) -> dict[str, tuple[float, np.ndarray, np.ndarray]]:
-    """URDF link name -> (mass [kg], COM in the link frame [m], inertia tensor about the COM in link axes [kg m²])."""
+def _link_inertias(root: ET.Element) -> dict[str, tuple[float, np.ndarray]]:
+    """URDF link name -> (mass [kg], inertia tensor about the COM in the link frame's axes [kg m²])."""
     out = {}
     for link in root.iter("link"):
         inertial = link.find("inertial")
         if inertial is None:
             continue
         origin = inertial.find("origin")
-        xyz = _floats(None if origin is None else origin.get("xyz"), 3)
         R = _rpy_matrix(_floats(None if origin is None else origin.get("rpy"), 3))
         mass_el, el = inertial.find("mass"), inertial.find("inertia")
         mass = 0.0 if mass_el is None else float(mass_el.get("value", 0.0))
         ixx, ixy, ixz, iyy, iyz, izz = (0.0 if el is None else float(el.get(k, 0.0)) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))
         tensor = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-        out[link.get("name")] = (mass, np.array(xyz), R @ tensor @ R.T)
+        out[link.get("name")] = (mass, R @ tensor @ R.T)
     return out
 
 
@@ -145,7 +144,7 @@ def _compiled_tensor(model: mujoco.MjModel, b: int) -> np.ndarray:
 def _restore_inertias(model: mujoco.MjModel, inertias: dict) -> tuple[str, ...]:
     """Give bodies whose principal inertias the compiler balanced their URDF values back; their names."""
     restored = []
-    for name, (mass, _, tensor) in inertias.items():
+    for name, (mass, tensor) in inertias.items():
         b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
         if b < 0 or mass <= MASS_BOUND:
             continue
