@@ -79,5 +79,7 @@ def main() -> None:
             sys.exit(exc.exit_code)
         if os.environ.get("PNSA_DEBUG"):
             raise
-        err_console.print(f"internal error: {type(exc).__name__}: {exc}", markup=False, highlight=False)
+        where = getattr(exc, "pnsa_traceback", None)
+        tail = f"the traceback is in {where}" if where is not None else "run it again with PNSA_DEBUG=1 for the traceback"
+        err_console.print(f"internal error (a bug in pnsa): {type(exc).__name__}: {exc}; {tail}", markup=False, highlight=False)
         sys.exit(1)

@@ -39,7 +39,7 @@ from pnsa_cli import tolerances as tol
 from pnsa_cli.dynamics.models import TorqueMap, map_exit_event, require_inside, torque_map_rhs
 from pnsa_cli.dynamics.power import electrical_power, slider_power
 from pnsa_cli.dynamics.step import integrate, stable_equilibrium
-from pnsa_cli.errors import NumericsError
+from pnsa_cli.errors import DesignInfeasible, NumericsError
 
 G = 9.81  # gravitational acceleration [m/s^2]
 
@@ -218,7 +218,8 @@ class TaskResult:
 class SwingResult:
     """Swing task series plus its mode-switch numbers.
 
-    max_flexion [rad]. q_m_leave: slider position when the knee first flexes past
+    max_flexion [rad], NaN where the knee ran past the torque map's deflection range (its flexion is then beyond
+    what the model can say, not the range's edge). q_m_leave: slider position when the knee first flexes past
     DYN_SWING_LEAVE_ANGLE (going down); q_m_return: slider position when it first comes back below it
     afterwards (going up); hysteresis = q_m_return - q_m_leave. left_origin/returned flag whether these happened
     (the q_m values are NaN where the flag is False).
@@ -322,15 +323,15 @@ def _simulate(
                 continue
             events = [exit_event, *extra_events] + ([] if stop is None else [guard, lift] if lifting else [impact])
             sol = integrate(rhs, x, span, where, events=events, method=method)
+            for j in range(n_extra):  # before the exit test: a crossing on the way out of the map happened too
+                ev_t[j].extend(sol.t_events[1 + j])
+                ev_y[j].extend(sol.y_events[1 + j])
             if sol.t_events[0].size:  # past the modelled deflection: the task ends there, flagged
                 te, xe = float(sol.t_events[0][0]), np.asarray(sol.y_events[0][0], float)
                 before = sol.t < te
                 keep(np.append(sol.t[before], te), np.column_stack([sol.y[:, before], xe]), False)
                 left = (te, float(xe[0]))
                 break
-            for j in range(n_extra):
-                ev_t[j].extend(sol.t_events[1 + j])
-                ev_y[j].extend(sol.y_events[1 + j])
             if stop is not None and sol.t_events[1 + n_extra].size:
                 te = float(sol.t_events[1 + n_extra][0])
                 v_minus = float(sol.y_events[1 + n_extra][0][1])
@@ -420,9 +421,10 @@ def _initial_posture(tmap: TorqueMap, load: Callable, q_m0: float, q_near: float
     if not found and stop is not None and push < 0.0 and float(net(np.array([stop.q_stop]))[0]) <= 0.0:
         return stop.q_stop  # pushed down all the way to a stop below q_near
     if not found:
-        raise NumericsError(
+        raise DesignInfeasible(
             f"no stable static posture of the {task} load at the initial slider position q_m = {q_m0:.3g} "
-            "(load stiffness exceeds the actuator's within the map)"
+            f"(dynamics.{task}.slider.levels[0]): the load's stiffness exceeds the actuator's over the modelled deflection "
+            f"[{q_lo:.3g}, {q_hi:.3g}] rad; start the slider where the actuator is stiffer, or lighten dynamics.{task}.mass"
         )
     return q0
 
@@ -478,8 +480,9 @@ def simulate_swing(
     q_m0 = float(params.profile.position(0.0))
     q0 = _initial_posture(tmap, params.load, q_m0, 0.0, "swing", stop)
     if q0 >= leave_angle:
-        raise NumericsError(
-            f"the knee starts flexed ({q0:.3g} rad >= leave_angle); raise q_m at the start or the threshold"
+        raise DesignInfeasible(
+            f"the knee starts flexed: its static posture at q_m = {q_m0:.3g} (dynamics.swing.slider.levels[0]) is {q0:.3g} rad, "
+            f"beyond the {leave_angle:.3g} rad that counts as leaving the origin; start the slider higher, where the actuator is stiffer"
         )
 
     def crossing(t, x):
@@ -511,4 +514,6 @@ def simulate_swing(
     # first return below the threshold after leaving (later crossings are ringing about the origin)
     q_m_return = float(params.profile.position(downs[0])) if returned else float("nan")
     hyst = q_m_return - q_m_leave if returned else float("nan")
-    return SwingResult(res, float(np.max(res.q[res.in_range])), q_m_leave, q_m_return, hyst, bool(left), bool(returned))
+    # a knee that ran past the torque map's range flexed further than the model can say: no number, not the edge
+    flexion = float(np.max(res.q[res.in_range])) if res.left_range_at is None else float("nan")
+    return SwingResult(res, flexion, q_m_leave, q_m_return, hyst, bool(left), bool(returned))

@@ -40,7 +40,8 @@ def electrical_power(P_mech, efficiency: float, regenerative: bool = True):
 class KneeMetrics:
     """Summary numbers of the dynamics stage (SI).
 
-    swing_max_flexion [rad]: largest knee angle in the swing task. stance_max_deflection [rad]: largest
+    swing_max_flexion [rad]: largest knee angle in the swing task (NaN: the knee ran past the modelled range, or
+    the task could not start; likewise the other task numbers). stance_max_deflection [rad]: largest
     |q| in the stance task. sea_bound_max_rel_error_free / _contact: largest |computed - printed| /
     computed over the SEA grid for (15) / (16). stance_peak_power, swing_peak_power [W]: largest
     |electrical power| of the slider drive in each task.
@@ -58,13 +59,18 @@ def knee_metrics(stance, swing, sea_table) -> KneeMetrics:
     """Collect the metrics from a stance and a swing `TaskResult` and a `SEAStabilityTable`.
 
     Over the samples on the torque map (in_range): a task that left the map is judged by the stage's checks.
+    A task that could not start (None: no stable posture at its first slider position) has NaN numbers, and so
+    has the swing's flexion when the knee ran past the map.
     """
-    st, sw = stance.in_range, swing.in_range
+    nan = float("nan")
+    st = None if stance is None else stance.in_range
+    sw = None if swing is None else swing.in_range
     return KneeMetrics(
-        swing_max_flexion=float(np.max(swing.q[sw])),
-        stance_max_deflection=float(np.max(np.abs(stance.q[st]))),
+        # a swing that ran past the map flexed beyond what the model can say: NaN, never the range's edge
+        swing_max_flexion=nan if swing is None or swing.left_range_at is not None else float(np.max(swing.q[sw])),
+        stance_max_deflection=nan if stance is None else float(np.max(np.abs(stance.q[st]))),
         sea_bound_max_rel_error_free=float(sea_table.max_rel_error_free),
         sea_bound_max_rel_error_contact=float(sea_table.max_rel_error_contact),
-        stance_peak_power=float(np.max(np.abs(stance.power_electrical[st]))),
-        swing_peak_power=float(np.max(np.abs(swing.power_electrical[sw]))),
+        stance_peak_power=nan if stance is None else float(np.max(np.abs(stance.power_electrical[st]))),
+        swing_peak_power=nan if swing is None else float(np.max(np.abs(swing.power_electrical[sw]))),
     )

@@ -37,7 +37,7 @@ from scipy.optimize import minimize
 from pnsa_cli import tolerances as tol
 from pnsa_cli.emulation.energy import TimeLaw
 from pnsa_cli.emulation.maps import PointMap, SliderDrive, Transmission
-from pnsa_cli.emulation.programmable import periodic_hermite_basis, programmable_cost
+from pnsa_cli.emulation.programmable import feasible_fraction, periodic_hermite_basis, programmable_cost
 from pnsa_cli.trajectory.blas import single_blas_thread
 from pnsa_cli.trajectory.cost import TrajectoryCost
 from pnsa_cli.trajectory.hermite_traj import Parameterization
@@ -199,8 +199,17 @@ def co_optimise(cost: TrajectoryCost, par: Parameterization, X0, A: np.ndarray, 
     def violation(x) -> float:
         return float(max(np.max(-(Gt @ x + b), initial=0.0), np.max(-(R @ x + r), initial=0.0), 0.0))
 
-    c1 = at(x)
     success, message = bool(res.success), str(res.message)
+    if violation(x) > tol.EMU_BOUND_FEAS_TOL:
+        # stopped outside the linear constraints: step back along the segment from the feasible start, never clip
+        # (a clipped q_m with an unclipped dq_m/dt is a spike no slider can follow)
+        G_all, h_all = np.vstack([Gt, R]), np.concatenate([b, r])
+        alpha = feasible_fraction(-G_all, h_all, x0, x, tol.EMU_BOUND_ATOL * np.maximum(1.0, np.concatenate([np.ones(b.size), span])))
+        broke = violation(x)
+        x = x0 + alpha * (x - x0)
+        success, message = False, (f"SLSQP stopped ({message}) with the constraints broken by {broke:.3g}; the design is its "
+                                   f"largest step back inside them ({alpha:.3g} of the way from the start)")  # fmt: skip
+    c1 = at(x)
     if not c1.value <= c0.value:  # never hand back a design worse than the start (it is feasible and known)
         x, c1, success, message = x0, c0, False, f"no descent from the fixed-trajectory optimum ({message})"
     return CoOptimised(X=par.X_of(x[:nz]), delta=x[nz:], start_value=c0.value, final_value=c1.value, final=c1,

@@ -98,6 +98,23 @@ def programmable_cost(pm: PointMap, law: TimeLaw, transmission: Transmission, sl
                             grad_q_j=g_qj, grad_u0=wq * e, state=p.state)
 
 
+def feasible_fraction(A: np.ndarray, b: np.ndarray, x0: np.ndarray, x: np.ndarray, atol) -> float:
+    """Largest alpha in [0, 1] with A (x0 + alpha (x - x0)) <= b + atol on every row x0 meets.
+
+    The rows are linear, so their feasible set is convex: from a start x0 that meets them, the segment towards
+    an x that breaks some stays inside up to the first row it crosses. Rows x0 itself breaks (a start beyond a
+    speed bound) cannot be mended by the step and are left out."""
+    A = np.asarray(A, float)
+    x0, x = np.asarray(x0, float), np.asarray(x, float)
+    atol = np.broadcast_to(np.asarray(atol, float), np.shape(b))
+    slack = np.asarray(b, float) - A @ x0
+    rate = A @ (x - x0)
+    binding = (slack >= -atol) & (rate > 0)
+    if not binding.any():
+        return 1.0
+    return float(np.clip(np.min((np.maximum(slack[binding], 0.0) + atol[binding]) / rate[binding]), 0.0, 1.0))
+
+
 def periodic_hermite_basis(t, t0: float, period: float, n_intervals: int, derivative: int = 0) -> np.ndarray:
     """Rows of a periodic cubic Hermite function of time (Schmit & Okada (31)-(33) with node N_t + 1 = node 1).
 
@@ -121,7 +138,9 @@ class ProgrammableResult:
     start_C11, final_C11 [N^2 m^2 s]; start_slider_energy_smooth, final_slider_energy_smooth [J];
     success, message, iterations, evaluations: SLSQP's (iterations summed over the constraint rounds);
     bound_violation [1]: largest excursion of q_m^s + delta beyond the slider range at any sample
-    (<= EMU_BOUND_FEAS_TOL unless success is False; the returned law is clipped); evaluation: the optimum on the optimisation map;
+    (<= EMU_BOUND_FEAS_TOL: where SLSQP stops beyond the bounds, the law returned is its largest step back inside them
+    from the start, feasible_fraction, never a clip that would leave dq_m/dt inconsistent); evaluation: the optimum on
+    the optimisation map;
     exact: the optimum on the exact map (None if none was given): its summary has the exact
     positive-part slider energy.
     """
@@ -239,16 +258,26 @@ def optimise_programmable(
             break
         # with the violated rows come those the solution brings near a bound: the next solve moves there
         rows |= viol | (slack <= margin)
-    violation = float(max(np.max(base + Phi @ x - hi), np.max(lo - base - Phi @ x), 0.0))
-    speed_excess = 0.0
-    if max_speed is not None:
-        speed_excess = float(max(np.max(slider.L0 * np.abs(base_dot + dPhi @ x)) - max_speed, 0.0))
-    c1 = cost(x)
+    def excess(x) -> tuple[float, float]:
+        """(largest excursion beyond the slider range [1], largest speed beyond max_speed [m/s]) of base + Phi x."""
+        out = float(max(np.max(base + Phi @ x - hi), np.max(lo - base - Phi @ x), 0.0))
+        fast = 0.0 if max_speed is None else float(max(np.max(slider.L0 * np.abs(base_dot + dPhi @ x)) - max_speed, 0.0))
+        return out, fast
+
+    violation, speed_excess = excess(x)
     success, message = bool(res.success), str(res.message)
-    if violation > tol.EMU_BOUND_FEAS_TOL:
-        success, message = False, f"slider bounds violated by {violation:.3g} ({message}); the law is clipped"
-    elif max_speed is not None and speed_excess > tol.EMU_BOUND_FEAS_TOL * float(max_speed):
-        success, message = False, f"slider speed bound exceeded by {speed_excess:.3g} m/s ({message})"
+    if violation > tol.EMU_BOUND_FEAS_TOL or (max_speed is not None and speed_excess > tol.EMU_BOUND_FEAS_TOL * float(max_speed)):
+        # SLSQP stopped outside the bounds. Clipping q_m into the range afterwards would leave dq_m/dt as it was and
+        # put a spike where the clip acts; the bounds are linear in delta, so the segment from the start (inside
+        # them) towards x stays inside up to the last point that meets every row: hand that back
+        alpha = feasible_fraction(A_all, b_all, x0, x, tol.EMU_BOUND_ATOL * np.maximum(1.0, np.repeat(span, law.t.size)))
+        broken = (f"slider range by {violation:.3g}" if violation > tol.EMU_BOUND_FEAS_TOL else
+                  f"slider speed by {speed_excess:.3g} m/s")  # fmt: skip
+        x = alpha * x
+        success, message = False, (f"SLSQP stopped ({message}) beyond the {broken}; the law is its largest step back inside "
+                                   f"the bounds ({alpha:.3g} of the way from the starting law)")  # fmt: skip
+        violation, speed_excess = excess(x)
+    c1 = cost(x)
     start_speed_ok = max_speed is None or float(np.max(slider.L0 * np.abs(base_dot))) <= max_speed
     if not c1.value <= c0.value and start_speed_ok:
         # never hand back a law worse than the start (the start is feasible and its cost is known)

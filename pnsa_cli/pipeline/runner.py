@@ -364,6 +364,9 @@ def evaluate_spec(
     return ev
 
 
+ERROR_FILE = "error.txt"  # the traceback of a bug, in the failed run's folder
+
+
 def _publish_failed(tmp: Path, out: Path, run_id: str, manifest: dict[str, Any], exc: BaseException, current: str | None,
                     started, t_run: float) -> None:
     """Record the error in the manifest and publish the run folder with status failed (best effort)."""
@@ -378,7 +381,11 @@ def _publish_failed(tmp: Path, out: Path, run_id: str, manifest: dict[str, Any],
         manifest["stages"][current] = {"status": "failed", "error": manifest["error"]["message"]}
     try:
         store.write_json(tmp / "manifest.json", manifest)
+        if not isinstance(exc, PnsaError):  # a bug: its traceback stays in the run folder, for the report a user files
+            store.write_text(tmp / ERROR_FILE, manifest["error"]["traceback"])
         final = store.publish_run_dir(tmp, out, run_id)
+        if not isinstance(exc, PnsaError):
+            exc.pnsa_traceback = final / ERROR_FILE  # type: ignore[attr-defined]  # the CLI names it in its one line
         exc.add_note(f"run folder (status failed): {final}")
     except (OSError, StoreError):
         pass

@@ -46,9 +46,11 @@ solution it reaches p5 on the reach-backwards branch 5.5 rad away, while the clo
 2.3 rad away. If no attempt reaches the target, NumericsError names the waypoint and how far the
 best attempt stops from it [m, rad].
 
-A pose target needs an end effector with 6 independent motions; a robot whose Jacobian has a lower
-generic rank (fewer than 6 joints, or joints that cannot orient the tool) gets a NumericsError saying so
-before any iteration.
+A pose target on a robot whose Jacobian has a generic rank below 6 (fewer than 6 joints, or joints that
+cannot orient the tool freely: a SCARA turns its tool about one axis only) is solved like any other: the
+residual's 6 rows are then consistent only for orientations the joints can give the tool at that position
+(a SCARA's yaw), which the solver reaches exactly; any other orientation is unreachable, and the error says
+that the end effector lacks the motions to take it.
 """
 
 from __future__ import annotations
@@ -486,16 +488,6 @@ def _start_configuration(robot: Robot, q: np.ndarray | None) -> np.ndarray:
     return np.clip(q, robot.q_lower, robot.q_upper)
 
 
-def _check_target(robot: Robot, target: IKTarget, mobility: tuple[int, int]) -> None:
-    if target.rotation is not None and mobility[1] < 6:
-        raise NumericsError(
-            f"{target.name}: a pose target fixes 6 coordinates of the end effector (3 of position, 3 of "
-            f"orientation), but this robot's end effector has only {mobility[1]} independent motions "
-            f"({robot.n} joints, generic Jacobian rank {mobility[1]}), so it cannot choose its orientation "
-            "independently of its position; give a position target instead"
-        )
-
-
 def _solve(robot: Robot, target: IKTarget, q_ref: np.ndarray, mobility: tuple[int, int], ell: float) -> IKSolution:
     task = _Task(robot, target, ell)
     lo, hi = robot.q_lower, robot.q_upper
@@ -519,6 +511,22 @@ def _solve(robot: Robot, target: IKTarget, q_ref: np.ndarray, mobility: tuple[in
         return _solution(att, len(attempts), k, task.pose)
     closest = min(attempts, key=lambda a: a.cost)
     x, y, z = target.position
+    if task.pose and mobility[1] < 6:
+        # a robot that cannot orient freely: say whether the position alone is reachable, and how far the
+        # orientation it then has is from the one asked
+        try:
+            at = _solve(robot, IKTarget(target.position, None, target.name), q_ref, mobility, ell)
+        except NumericsError:
+            at = None
+        if at is not None:
+            R = robot.frame_pose(at.q)[1][0]
+            off = float(np.linalg.norm(pin.log3(target.rotation.T @ R)))
+            raise NumericsError(
+                f"{target.name}: the position ({x:.4g}, {y:.4g}, {z:.4g}) m is reachable, but not in this orientation: the "
+                f"end effector has only {mobility[1]} independent motions ({robot.n} joints), so it holds only the "
+                f"orientations its joints give it there (a SCARA's tool axis stays parallel to its joint axes); the nearest "
+                f"solution's orientation is {off:.3g} rad from the one asked: give that orientation, or a position target"
+            )
     msg = (
         f"{target.name} at ({x:.4g}, {y:.4g}, {z:.4g}) m is not reachable within the joint limits: the best of "
         f"{len(attempts)} attempts stops {closest.pos_err:.3g} m from it"
@@ -548,10 +556,10 @@ def solve_ik(robot: Robot, target: IKTarget, q_ref: np.ndarray | None = None) ->
     returns the one nearest to q_ref (module docstring).
 
     Raises NumericsError if no attempt reaches the target (naming it, with the best attempt's distance
-    [m] and angle [rad]) or if a pose target is asked of a robot that cannot orient its end effector.
+    [m] and angle [rad], and, for a pose asked of a robot with fewer than 6 independent motions, that its
+    orientation must be one the joints give it).
     """
     mobility = end_effector_mobility(robot)
-    _check_target(robot, target, mobility)
     return _solve(robot, target, _start_configuration(robot, q_ref), mobility, reach(robot))
 
 
@@ -580,11 +588,9 @@ def solve_waypoint_sequence(
     """Solve waypoints in order, each nearest to the previous one's solution (the first nearest to
     ``q_init``, default the zero configuration clipped into the limits). ``targets`` is a list of
     IKTarget or a (W, 3) array of positions [m] (then ``names`` label them). Raises as solve_ik, for
-    the first waypoint that fails; every pose target is checked before any solving."""
+    the first waypoint that fails."""
     tlist = as_targets(targets, names)
     mobility = end_effector_mobility(robot)
-    for t in tlist:
-        _check_target(robot, t, mobility)
     ell = reach(robot)
     q_ref = _start_configuration(robot, q_init)
     out = []

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 import pandas as pd
 
+from pnsa_cli.errors import DesignInfeasible
 from pnsa_cli.papers import PaperNumber
 from pnsa_cli.results import StageOutput, Table
 
@@ -21,6 +22,7 @@ if TYPE_CHECKING:
     from pnsa_cli.spec import Spec
 
 ProgressFactory = Callable[[str], Callable[[int, int], None]]
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -58,6 +60,16 @@ class Stage:
     check: Callable[[Spec], list[tuple[str, str]]] | None = None
     warn: Callable[[Spec, list[str]], list[str]] | None = None
     key_metrics: tuple[str, ...] = ()
+
+
+def design_outcome(compute: Callable[[], T]) -> tuple[T | None, str | None]:
+    """(result, None), or (None, why) when the design itself makes the computation impossible (DesignInfeasible:
+    a load no slider position holds, a spool no spring can size). The one place a stage turns such an outcome
+    into what its verdict reports; every other error still stops the run."""
+    try:
+        return compute(), None
+    except DesignInfeasible as exc:
+        return None, str(exc)
 
 
 REPRODUCTION_KINDS = ("prediction", "fitted", "shape")

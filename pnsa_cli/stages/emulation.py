@@ -392,17 +392,18 @@ def emulation_checks(f: _Facts, tolerance: float, limits) -> list[Check]:
         else f"the PNSA's own equilibrium is stable along the whole schedule (n_t^2 k_a >= {np.min(f.emu.k_joint):.3g} Nm/rad)",
         float(np.min(f.emu.k_joint)), 0.0, "Nm/rad",
     ))  # fmt: skip
-    pnsa_rows = [o for o in f.options if o in ROW_CHECKS]
-    for name, limit, unit, attr, what in _limits(limits):
-        worst = max(pnsa_rows, key=lambda o: getattr(f.summaries[o], attr))
-        v = float(getattr(f.summaries[worst], attr))
-        ok = _within(v, limit)
-        checks.append(Check(
-            name, "pass" if ok else "fail",
-            f"the slider's peak {what} is {v:.3g} {unit} ({worst}), {'within' if ok else 'beyond'} the drive's {limit:g} {unit}",
-            v, float(limit), unit,
-        ))  # fmt: skip
+    # every PNSA row's own slider limits, on its own samples (the schedule table's rows of that law)
+    for o in [o for o in f.options if o in ROW_CHECKS]:
+        for name, limit, unit, attr, what in _limits(limits):
+            v = float(getattr(f.summaries[o], attr))
+            ok = _within(v, limit)
+            checks.append(Check(
+                LIMIT_PREFIX[o] + name, "pass" if ok else "fail",
+                f"the slider's peak {what} {ROW_WHAT[o]} is {v:.3g} {unit}, {'within' if ok else 'beyond'} the drive's {limit:g} {unit}",
+                v, float(limit), unit,
+            ))  # fmt: skip
     checks.append(_programmable_check(f))
+    checks.append(_programmable_converged(f))
     if f.co is not None:
         checks += _cooptimised_checks(f)
     return checks
@@ -448,12 +449,31 @@ def _limits(limits) -> list[tuple[str, float, str, str, str]]:
     return [r for r in rows if r[1] is not None]
 
 
-# The checks that judge each PNSA row of the comparison (besides the slider limits, judged per row)
+# The checks that judge each PNSA row of the comparison (besides its own slider limits, LIMIT_PREFIX + the limit's name)
 ROW_CHECKS = {
     "emulation": ("emulation_residual", "exact_torque", "schedule_continuous", "stable_branch"),
-    "programmable": ("exact_torque", "programmable_not_worse"),
+    "programmable": ("exact_torque", "programmable_not_worse", "programmable_converged"),
     CO_OPTION: ("cooptimise_converged", "cooptimised_not_worse"),
 }
+# Each PNSA row's slider limit checks: slider_speed_limit (the fixed spring's schedule), programmable_slider_speed_limit, ...
+LIMIT_PREFIX = {"emulation": "", "programmable": "programmable_", CO_OPTION: "cooptimised_"}
+ROW_WHAT = {"emulation": "emulating the spring, q_m(q_j),", "programmable": "with its optimised law q_m(t)",
+            CO_OPTION: "with the law co-optimised with the trajectory"}  # fmt: skip
+
+
+def _programmable_converged(f: _Facts) -> Check:
+    """The optimised law's optimiser finished within its bounds (warn: it stopped early, the row is an upper bound)."""
+    o = f.opt
+    if f.rejected is not None:
+        return Check("programmable_converged", "warn",
+                     "the law optimised on the spline map was worse on the exact map; the programmable row repeats the emulation",
+                     float(o.iterations), float("nan"), "1")  # fmt: skip
+    return Check(
+        "programmable_converged", "pass" if o.success else "warn",
+        f"the programmable law's optimiser converged in {o.iterations} iterations within the slider bounds" if o.success
+        else f"the programmable law's optimiser stopped early: {o.message}; its row is an upper bound of what the law can do",
+        float(o.iterations), float("nan"), "1",
+    )  # fmt: skip
 
 
 def _programmable_check(f: _Facts) -> Check:
@@ -537,8 +557,8 @@ def _nodes_table(sc: SpringSchedule, s: _Setup) -> Table:
 def _row_verdict(f: _Facts, option: str, checks: list[Check], limits) -> str:
     """pass | warn | fail of one PNSA row: its own checks, and the slider limits on its own peaks."""
     status = {c.name: c.status for c in checks}
-    found = [status[n] for n in ROW_CHECKS[option] if n in status]
-    found += ["pass" if _within(getattr(f.summaries[option], attr), lim) else "fail" for _, lim, _, attr, _ in _limits(limits)]
+    own = [*ROW_CHECKS[option], *(LIMIT_PREFIX[option] + name for name, *_ in _limits(limits))]
+    found = [status[n] for n in own if n in status]
     return "fail" if "fail" in found else "warn" if "warn" in found else "pass"
 
 

@@ -305,12 +305,62 @@ def panda() -> Urdf:
     return u
 
 
+def scara() -> Urdf:
+    """A 4-axis SCARA (shoulder and elbow about z, a quill sliding along -z, a tool yaw about z) of the size of
+    the common 600 mm class: arms 0.325 + 0.275 m, quill stroke 0.18 m. Not a vendor's data sheet (README.md):
+    the links are solid aluminium-like cylinders whose masses are chosen, so every inertia is a body's."""
+    u = Urdf("scara", "4-axis SCARA: shoulder, elbow, quill (prismatic), tool yaw; chosen numbers (README.md)")
+    x = np.array([1.0, 0.0, 0.0])
+    z = np.array([0.0, 0.0, 1.0])
+    u.links = [
+        Link("base_link"),
+        Link("arm1", 3.6, (0.1625, 0.0, 0.0), cylinder_inertia(3.6, 0.04, 0.325, x)),
+        Link("arm2", 2.4, (0.1375, 0.0, 0.0), cylinder_inertia(2.4, 0.035, 0.275, x)),
+        Link("quill", 0.9, (0.0, 0.0, 0.0), cylinder_inertia(0.9, 0.0125, 0.30, z)),
+        Link("tool", 0.3, (0.0, 0.0, -0.02), cylinder_inertia(0.3, 0.03, 0.04, z)),
+        Link("end_effector"),
+    ]
+    u.joints = [
+        Joint("shoulder", "revolute", "base_link", "arm1", xyz=(0, 0, 0.4), axis=(0, 0, 1), lower=-2.5, upper=2.5, effort=40.0,
+              velocity=6.0),
+        Joint("elbow", "revolute", "arm1", "arm2", xyz=(0.325, 0, 0), axis=(0, 0, 1), lower=-2.5, upper=2.5, effort=20.0, velocity=8.0),
+        Joint("quill", "prismatic", "arm2", "quill", xyz=(0.275, 0, 0), axis=(0, 0, -1), lower=0.0, upper=0.18, effort=150.0,
+              velocity=1.2),
+        Joint("tool_yaw", "revolute", "quill", "tool", xyz=(0, 0, -0.15), axis=(0, 0, 1), lower=-np.pi, upper=np.pi, effort=5.0,
+              velocity=12.0),
+        Joint("flange", "fixed", "tool", "end_effector", xyz=(0, 0, -0.05)),
+    ]  # fmt: skip
+    return u
+
+
+def telescoping_leg() -> Urdf:
+    """A hip pitch joint (about y) and a telescoping shank (prismatic along the thigh's -z): a leg that
+    shortens in swing and lengthens in stance. Chosen numbers (README.md), solid cylinders."""
+    u = Urdf("telescoping_leg", "2-DOF telescoping leg: hip pitch, prismatic shank; chosen numbers (README.md)")
+    z = np.array([0.0, 0.0, 1.0])
+    u.links = [
+        Link("hip_housing"),
+        Link("thigh", 1.2, (0.0, 0.0, -0.15), cylinder_inertia(1.2, 0.03, 0.30, z)),
+        Link("shank", 0.6, (0.0, 0.0, -0.125), cylinder_inertia(0.6, 0.02, 0.25, z)),
+        Link("end_effector"),
+    ]
+    u.joints = [
+        Joint("hip", "revolute", "hip_housing", "thigh", axis=(0, 1, 0), lower=-1.0, upper=1.0, effort=40.0, velocity=8.0),
+        Joint("telescope", "prismatic", "thigh", "shank", xyz=(0, 0, -0.3), axis=(0, 0, -1), lower=0.0, upper=0.15, effort=200.0,
+              velocity=1.0),
+        Joint("ankle", "fixed", "shank", "end_effector", xyz=(0, 0, -0.25)),
+    ]  # fmt: skip
+    return u
+
+
 ROBOTS = {
     "mini-cheetah-leg.urdf": mini_cheetah_leg,
     "ur5e.urdf": ur5e,
     "schmit2012-arm-wrist.urdf": paper_arm_with_wrist,
     "pendulum.urdf": pendulum,
     "panda.urdf": panda,
+    "scara.urdf": scara,
+    "telescoping-leg.urdf": telescoping_leg,
 }
 
 

@@ -79,8 +79,12 @@ def test_stance_defaults_on_prototype_closed_form(closed_form_map):
 
 
 def test_stance_impossible_load_raises(closed_form_map):
-    # gravity stiffness m g l = 49 Nm/rad above k_a(0, 0.58) = 38 Nm/rad: no stable posture
-    with pytest.raises(NumericsError, match="no stable static posture"):
+    # gravity stiffness m g l = 49 Nm/rad above k_a(0, 0.58) = 38 Nm/rad: no stable posture. A design outcome
+    # (issue 22: its stage turns it into a failed check), naming the spec fields that would change it
+    from pnsa_cli.errors import DesignInfeasible
+
+    with pytest.raises(DesignInfeasible, match=r"no stable static posture .* q_m = 0.58 \(dynamics.stance.slider.levels\[0\]\).*"
+                                               r"dynamics.stance.mass"):
         simulate_stance(closed_form_map, stance(m=10.0), n=51)
 
 
@@ -119,7 +123,10 @@ def test_swing_on_prototype_cubic_map_leaves_the_map():
     assert s.left_range_at is not None and s.left_range_q == pytest.approx(1.5, abs=1e-9)
     assert s.in_range[0] and not s.in_range[-1]
     assert np.isnan(s.q[~s.in_range]).all() and np.isfinite(s.q[s.in_range]).all()
-    assert np.nanmax(s.q) <= 1.5 + 1e-9 and r.max_flexion == pytest.approx(1.5, abs=1e-6)
+    # issue 22: the edge of the map is not a flexion the knee reached, it is where the model stops: NaN; and the knee
+    # crossed the leave threshold on its way out, so it left the origin (swing_returns and swing_within_range agree)
+    assert np.nanmax(s.q) <= 1.5 + 1e-9 and np.isnan(r.max_flexion)
+    assert r.left_origin and not r.returned
     # the samples before the exit are the time grid's own, in order, up to the exit instant
     assert np.all(np.diff(s.t) > 0) and s.t[s.in_range][-1] == pytest.approx(s.left_range_at)
 

@@ -179,3 +179,55 @@ def test_slider_bounds_hold_at_every_sample_when_they_bind(minimal):
     q_m_f, q_m_dot_f = programmable_law(r, start_f, slider)
     on_fine = evaluate_task(fine, q_m_f, q_m_dot_f, m, Transmission(1.0), slider, JOINT)
     assert on_fine.summary.C11 == pytest.approx(r.final_C11, rel=1e-3)  # measured 4e-5
+
+
+def test_feasible_fraction_is_the_last_point_of_the_segment_inside_every_row():
+    """Independent check: bisection along the segment on the rows the start meets."""
+    from pnsa_cli.emulation.programmable import feasible_fraction
+
+    rng = np.random.default_rng(5)
+    A = rng.standard_normal((40, 6))
+    x0 = np.zeros(6)
+    b = rng.uniform(0.1, 1.0, 40)  # x0 meets every row
+    x = 3.0 * rng.standard_normal(6)
+    alpha = feasible_fraction(A, b, x0, x, 0.0)
+    inside = lambda a: bool(np.all(A @ (x0 + a * (x - x0)) <= b + 1e-12))  # noqa: E731
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if inside(mid) else (lo, mid)
+    assert alpha == pytest.approx(lo, abs=1e-12) and inside(alpha)
+    assert feasible_fraction(A, b, x0, 1e-6 * x, 0.0) == 1.0  # a step that stays inside is kept whole
+
+
+def test_a_law_SLSQP_leaves_beyond_the_bounds_is_stepped_back_not_clipped(minimal, monkeypatch):
+    """Regression (issue 22: on a SCARA, the law SLSQP left beyond the slider range was clipped afterwards, so one
+    saturated sample kept dq_m/dt = 271 1/s, 20.8 m/s against a 0.1 m/s limit). Here SLSQP is made to stop at a
+    point far beyond both the range and the speed bound: the law handed back must meet both at every sample,
+    its dq_m/dt must be the derivative of its q_m (the same correction, no clip), and it must say it stopped."""
+    import scipy.optimize
+
+    from pnsa_cli.emulation import programmable
+
+    m, sp = minimal
+    w = lambda q: -1.0 * q - 0.5 * q**3
+    slider = SliderDrive(L0=m.L0, q_m_min=0.45, q_m_max=0.75, efficiency=0.81, hold_loss=0.0)
+    s = emulate_spring(w, lambda q: -1.0 - 1.5 * q**2, (-0.8, 0.8), Transmission(1.0), slider, m, sp, n_points=17)
+    law = sine_law(0.8, 2.0, 200, lambda t, q, qd: w(q) - 0.3 * qd)
+    start = schedule_task(s, law, m, JOINT)
+    v_max = 2.0 * slider.L0 * float(np.max(np.abs(start.q_m_dot))) + 1e-3
+
+    def stops_outside(fun, x, **kw):
+        return scipy.optimize.OptimizeResult(x=np.full_like(x, 0.4), success=False, message="Iteration limit reached", nit=3)
+
+    monkeypatch.setattr(programmable, "minimize", stops_outside)
+    r = optimise_programmable(law, m, start, Transmission(1.0), slider, JOINT, weight=0.0, n_intervals=10, max_speed=v_max)
+    assert not r.success and "step back inside the bounds" in r.message
+    Phi = periodic_hermite_basis(law.t, r.t0, r.period, r.n_intervals)
+    dPhi = periodic_hermite_basis(law.t, r.t0, r.period, r.n_intervals, derivative=1)
+    raw = start.q_m + Phi @ r.delta
+    assert np.all((raw >= 0.45 - 1e-9) & (raw <= 0.75 + 1e-9))  # inside without any clip
+    np.testing.assert_allclose(r.q_m, raw, atol=1e-9)
+    np.testing.assert_allclose(r.q_m_dot, start.q_m_dot + dPhi @ r.delta, rtol=0, atol=1e-12)
+    assert slider.L0 * np.max(np.abs(r.q_m_dot)) <= v_max * (1 + 1e-9)
+    assert r.bound_violation <= 1e-9

@@ -152,10 +152,15 @@ def test_unexpected_exception_is_one_line_and_kept_in_the_manifest(tmp_path, mon
     out = tmp_path / "runs"
     r = _run_with("BOOM_BUG", out)
     assert r.code == 1 and "Traceback" not in r.stderr
-    assert r.err_lines == ["internal error: ZeroDivisionError: division by zero on purpose"]
-    m = manifest(_only_run(out))
+    run_dir = _only_run(out)
+    # issue 22: a bug says it is one, and the traceback a user can attach to a report stays in the run folder
+    assert r.err_lines == [f"internal error (a bug in pnsa): ZeroDivisionError: division by zero on purpose; the traceback is in "
+                           f"{run_dir / 'error.txt'}"]
+    m = manifest(run_dir)
     assert m["status"] == "failed" and m["error"]["type"] == "ZeroDivisionError"
     assert "ZeroDivisionError" in m["error"]["traceback"]
+    text = (run_dir / "error.txt").read_text()
+    assert text.startswith("Traceback (most recent call last):") and "division by zero on purpose" in text
 
 
 def test_failed_run_is_shown_as_failed(tmp_path):

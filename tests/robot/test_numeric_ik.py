@@ -165,13 +165,28 @@ def test_unreachable_pose_reports_distance_and_angle():
         nik.solve_ik(r, nik.pose_target(p * 3.0, rotation=R))
 
 
-def test_pose_on_a_three_joint_arm_is_refused_with_why():
+def test_pose_a_three_joint_arm_cannot_take_is_refused_with_why():
     r = robot("schmit2012-arm")
-    with pytest.raises(NumericsError, match=r"p2: a pose target fixes 6 coordinates .* only 3 independent motions \(3 joints"):
+    with pytest.raises(NumericsError, match=r"p2: the position \(0.6, 0.8, 0.4\) m is reachable, but not in this orientation: "
+                                            r"the end effector has only 3 independent motions \(3 joints\).* is 1.\d+ rad from the "
+                                            r"one asked: give that orientation, or a position target"):
         nik.solve_waypoints(r, [nik.position_target([0.3, 0.1, 0.2], "p1"), nik.pose_target([0.6, 0.8, 0.4], rpy=(0, 0, 0), name="p2")])
-    # a 4-joint arm whose pitch axes are parallel cannot orient either
+    # a 4-joint arm whose pitch axes are parallel cannot orient freely either
     with pytest.raises(NumericsError, match=r"only 4 independent motions"):
         nik.solve_ik(robot("schmit2012-arm-wrist"), nik.pose_target([1.0, 0.2, 0.6], rpy=(0, 0, 0)))
+
+
+@pytest.mark.parametrize("name", ["schmit2012-arm", "schmit2012-arm-wrist", "mini-cheetah-leg"])
+def test_a_pose_the_joints_can_give_is_reached_on_a_robot_with_fewer_than_6_motions(name):
+    """Regression (issue 22: a SCARA could not take a reachable tool yaw): the pose of an in-limit configuration,
+    which the robot can hold by construction, is solved to the acceptance tolerances in position and orientation."""
+    r = robot(name)
+    for seed in (21, 22, 23):
+        q, p, R = random_reachable(r, np.random.default_rng(seed))
+        sol = nik.solve_ik(r, nik.pose_target(p, rotation=R))
+        p_got, R_got = r.frame_pose(sol.q)
+        assert np.linalg.norm(p_got[0] - p) <= ROBOT_NIK_ACCEPT_POS
+        assert angle_between(R, R_got[0]) <= ROBOT_NIK_ACCEPT_ANG
 
 
 # ----------------------------------------------------------------------------- the nearest-to-reference rule

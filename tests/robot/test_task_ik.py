@@ -83,8 +83,8 @@ def test_dispatch_with_orientations():
     res = waypoint_ik(ur5e, [nik.pose_target(p, rotation=R, name="a"), nik.position_target(p + 0.05, name="b")])
     assert res.method == "numeric"
     assert res.orientation_error[0] < 1e-9 and np.isnan(res.orientation_error[1])
-    # the paper arm cannot orient: auto falls to the numeric IK, which says why it refuses
-    with pytest.raises(NumericsError, match="a pose target fixes 6 coordinates"):
+    # the paper arm cannot orient freely: auto falls to the numeric IK, which says why this orientation is out of reach
+    with pytest.raises(NumericsError, match="is reachable, but not in this orientation: the end effector has only 3 independent"):
         waypoint_ik(ARM, [nik.pose_target(POINTS[0], rpy=(0, 0, 0), name="p1")])
     with pytest.raises(ValueError, match="positions only"):
         waypoint_ik(ARM, [nik.pose_target(POINTS[0], rpy=(0, 0, 0), name="p1")], method="closed_form")

@@ -136,6 +136,35 @@ def test_dynamics_leaving_the_range_is_a_design_outcome(paper_fit, short_leaf):
     assert check(short_leaf, "dynamics", "swing_returns").status == "warn"
 
 
+def test_a_stance_load_no_posture_holds_is_a_failed_check_and_the_stage_completes():
+    """Regression (issue 22: such a spec exited 1 with a message naming no field). 10 kg at 0.5 m (m g l = 49 Nm/rad)
+    on the knee without its stop: no slider position of the paper actuator holds it at q_m = 0.58. The stance
+    task fails stance_posture naming the fields that would change it; the swing task still runs and is judged;
+    the stance numbers are left out rather than written as NaN or as some edge value."""
+    out = stage_outputs(_data("braun_small.yaml"), {**PAPER_FIT, "mechanism.unilateral": False, "dynamics.stance.mass": 10.0,
+                                                    "dynamics.stance.com_distance": 0.5, "stages": ["dynamics"]})  # fmt: skip
+    c = check(out, "dynamics", "stance_posture")
+    assert c.status == "fail" and "dynamics.stance.slider.levels[0]" in c.message and "dynamics.stance.mass" in c.message
+    assert check(out, "dynamics", "swing_within_range").status == "pass"
+    names = {m.name for m in out["dynamics"].metrics}
+    assert "swing_max_flexion" in names and not {n for n in names if n.startswith("stance_")}
+    tasks = out["dynamics"].tables["tasks"].frame
+    assert set(tasks.task) == {"swing"}
+    assert verdict({"dynamics": [c.__dict__ | {"name": c.name} for c in out["dynamics"].checks]})["status"] == "infeasible"
+
+
+def test_a_swing_past_the_map_tells_one_story(short_leaf):
+    """Regression (issue 22: swing_within_range failed 'at q = 1 rad' while swing_returns said 'the knee never leaves
+    the origin', and swing_max_flexion reported the map's edge, 1 rad, compared with the paper at -4.5 %)."""
+    within, returns = check(short_leaf, "dynamics", "swing_within_range"), check(short_leaf, "dynamics", "swing_returns")
+    assert within.status == "fail" and "(q = 1 rad)" in within.message  # the short leaf's knee runs off the map at 1 rad
+    assert returns.status == "warn" and "never leaves the origin" not in returns.message
+    assert "runs past the modelled deflection (1 rad" in returns.message
+    assert "swing_max_flexion" not in {m.name for m in short_leaf["dynamics"].metrics}
+    rep = short_leaf["dynamics"].tables["reproduction"].frame
+    assert not rep.quantity.str.contains("flexion").any()
+
+
 @pytest.mark.slow  # the small paper design run twice more through mechanism and dynamics
 def test_limits_drive_pass_and_fail(paper_fit):
     """The same design against a roomy and a tight set of limits (values around what it needs)."""

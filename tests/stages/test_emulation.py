@@ -147,7 +147,10 @@ def test_a_speed_limit_binds_the_programmable_law(urdf, pendulum):
     out = stage_outputs(_data(urdf), {"limits.slider_speed": limit})
     rows = _rows(out)
     assert rows.loc["programmable", "peak_slider_speed"] <= limit * (1 + 1e-6)
-    assert check(out, "emulation", "slider_speed_limit").status == "pass"
+    assert check(out, "emulation", "slider_speed_limit").status == "pass"  # the fixed spring's schedule
+    law = check(out, "emulation", "programmable_slider_speed_limit")  # the optimised law's own
+    assert law.status == "pass" and law.value == pytest.approx(rows.loc["programmable", "peak_slider_speed"], rel=1e-12)
+    assert check(out, "emulation", "programmable_converged").status == "pass"
     assert rows.loc["programmable", "objective"] <= rows.loc["emulation", "objective"]
     assert rows.loc["programmable", "C11"] > _rows(pendulum).loc["programmable", "C11"]  # the bound costs effort
 

@@ -155,13 +155,16 @@ def _task_finish(task: str, title: str):
 
 
 def figures(outs: Sequence[StageOutput]) -> list[FigureDef]:
+    """The knee tasks' figures only for tasks every run has (a task whose load has no posture has no motion)."""
+    ran = set.intersection(*(set(o.tables["tasks"].frame.task.unique()) for o in outs))
     return [
         FigureDef("step_responses", _step_make, _step_plot, _step_finish),
         FigureDef("sea_stability", lambda outs: Canvas(*new_figure(6.4, 4.0)), _sea_plot, _sea_finish),
-        FigureDef("fig7_stance", _task_make, _task_plot("stance"),
-                  _task_finish("stance", "Fig. 7 (Braun 2018) analogue: stabilisation (stance) task")),
-        FigureDef("fig8_swing", _task_make, _task_plot("swing"), _task_finish("swing", "Fig. 8 (Braun 2018) analogue: swing task")),
-    ]
+        *([FigureDef("fig7_stance", _task_make, _task_plot("stance"),
+                     _task_finish("stance", "Fig. 7 (Braun 2018) analogue: stabilisation (stance) task"))] if "stance" in ran else []),
+        *([FigureDef("fig8_swing", _task_make, _task_plot("swing"),
+                     _task_finish("swing", "Fig. 8 (Braun 2018) analogue: swing task"))] if "swing" in ran else []),
+    ]  # fmt: skip
 
 
 def draw(out: StageOutput) -> dict[str, Figure]:
