@@ -27,6 +27,10 @@ QP_OSQP_MAX_ITER = 20000
 # Relative tolerance of the KKT check (76)-(79) after the exact equality-constrained solve: primal
 # violation / (|A_r| |v| + |b_r|), negative multiplier / (|v| / |A_r|), stationarity residual.
 QP_KKT_RTOL = 1e-9
+# Singular values of the active rows below this fraction of the largest count as zero: stiffness bounds at (nearly)
+# one joint angle are one bound (measured: rows 1e-9 rad apart gave 'inconsistent' at exact rank; 1e-7 apart are
+# resolved either way)
+QP_ACTIVE_RANK_RTOL = 1e-8
 # Active-set corrections (drop a negative multiplier / add a violated row) allowed after OSQP's guess.
 QP_ACTIVE_SET_MAX_CHANGES = 50
 # Rows whose |infeasibility certificate| exceeds this fraction of its maximum are named as conflicting.

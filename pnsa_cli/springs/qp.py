@@ -43,6 +43,7 @@ import scipy.sparse as sp
 from pnsa_cli.errors import NumericsError
 from pnsa_cli.springs.cost import SpringDesign, SpringFactor, SpringGrid
 from pnsa_cli.tolerances import (
+    QP_ACTIVE_RANK_RTOL,
     QP_ACTIVE_SET_MAX_CHANGES,
     QP_INFEASIBILITY_CERT_RTOL,
     QP_KKT_RTOL,
@@ -390,9 +391,11 @@ class StiffnessConstrainedSprings:
             eta = np.zeros(m)
             if np.any(S):
                 As, bs = A[S], b[S]
-                delta = scipy.linalg.lstsq(As, As @ v0 - bs)[0]  # min-norm: A_S (v0 - v) = A_S v0 - b_S (80)-(81)
+                # min-norm, with rows that are (nearly) the same bound counted once: two waypoints at one joint angle
+                # give two equal rows, which an exact-rank solve treats as independent and answers with noise
+                delta = scipy.linalg.lstsq(As, As @ v0 - bs, cond=QP_ACTIVE_RANK_RTOL)[0]  # A_S (v0 - v) = A_S v0 - b_S (80)-(81)
                 v = v0 - delta
-                eta[S] = scipy.linalg.lstsq(As.T, delta)[0]  # v0 - v = A_S^T eta_S (76)
+                eta[S] = scipy.linalg.lstsq(As.T, delta, cond=QP_ACTIVE_RANK_RTOL)[0]  # v0 - v = A_S^T eta_S (76)
                 if np.linalg.norm(As.T @ eta[S] - delta) > QP_KKT_RTOL * (np.linalg.norm(delta) + np.linalg.norm(v0)):
                     raise NumericsError(
                         "active stiffness constraints are inconsistent (contradictory bounds): "

@@ -569,6 +569,16 @@ def _codesign_tables(comp, rs: RobotSetup, sweep, constrained, co, windows, task
         "motor/joint ratios; v_max (and effort_max) is inf, not NaN, where there is no bound",
         units_by_joint({"q_min": "position", "q_max": "position", "v_max": "velocity", "effort_max": "effort"}, types),
     )  # fmt: skip
+    lo, hi = np.asarray(robot.q_lower, float), np.asarray(robot.q_upper, float)
+    bounded = np.isfinite(lo) & np.isfinite(hi)
+    tables["joint_range"] = Table(
+        pd.DataFrame({"joint": np.arange(1, robot.n + 1), "name": list(robot.joint_names), "q_lower": np.where(bounded, lo, np.nan),
+                      "q_upper": np.where(bounded, hi, np.nan), "bounded": bounded}),
+        {"joint": "1", "name": "", "q_lower": col("position"), "q_upper": col("position"), "bounded": "bool"},
+        "the URDF's own joint range, which the joint_range check judges the co-design against (the spring range of "
+        "limits.parquet may be narrower or, given in codesign.spring_range, wider); a continuous joint is unbounded (NaN)",
+        units_by_joint({"q_lower": "position", "q_upper": "position"}, types),
+    )  # fmt: skip
     paths = []
     for r in comp.results:
         xyz = robot.forward_kinematics(r.q)
@@ -775,7 +785,7 @@ STAGE = Stage(
     section="codesign",
     reads=("robot", "task", "codesign"),
     needs=(),
-    tables=("trajectory", "springs", "nodes", "table2", "lambda_sweep", "waypoints", "path", "limits", "reproduction"),
+    tables=("trajectory", "springs", "nodes", "table2", "lambda_sweep", "waypoints", "path", "limits", "joint_range", "reproduction"),
     code=(
         "pnsa_cli.papers.schmit2012",
         "pnsa_cli.robot.ik",

@@ -33,7 +33,7 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     types = joint_types(up)
     traj = up.tables["trajectory"].frame
     traj = traj[(traj.design == sp.design) & (traj.trajectory == sp.trajectory)]
-    profiles, validation, metrics, files, notes, judged, impossible = [], [], [], {}, [], [], []
+    profiles, outlines, validation, metrics, files, notes, judged, impossible = [], [], [], [], {}, [], [], []
     tick = progress("spools")
     for k, ((joint, name), settings) in enumerate(zip(joints, sp.joints, strict=True)):
         try:
@@ -44,6 +44,7 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
             tick(k + 1, len(joints))
             continue
         profiles += made.profiles
+        outlines += made.outlines
         validation.append(made.validation)
         files.update(made.files)
         metrics += made.metrics
@@ -57,6 +58,12 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
             pd.concat(profiles, ignore_index=True) if profiles else pd.DataFrame({c: pd.Series(dtype=t) for c, t in _PROFILE_DTYPES.items()}),
             {"joint": "", "spool": "variable|constant", "phi": "rad", "radius": "m", "x": "m", "y": "m", "elongation": "m", "force": "N"},
             "spool contact curves: polar angle, radius, body-frame point, spring extension and force",
+        ),
+        "outlines": Table(
+            pd.concat(outlines, ignore_index=True) if outlines else pd.DataFrame({c: pd.Series(dtype=t) for c, t in _OUTLINE_DTYPES.items()}),
+            {"joint": "", "spool": "variable|constant", "x": "m", "y": "m", "wrapped": "bool", "curvature_radius": "m"},
+            "each spool's cut outline, counter-clockwise in its body frame (what the DXF and SVG hold): the arc the cable "
+            "wraps (wrapped, with its radius of curvature (S9)) then the hub closure (curvature_radius NaN, not wrapped)",
         ),
         "validation": Table(
             pd.concat(validation, ignore_index=True) if validation
@@ -80,6 +87,7 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
 
 _PROFILE_DTYPES = {"joint": "str", "spool": "str", "phi": "float64", "radius": "float64", "x": "float64", "y": "float64",
                    "elongation": "float64", "force": "float64"}  # fmt: skip
+_OUTLINE_DTYPES = {"joint": "str", "spool": "str", "x": "float64", "y": "float64", "wrapped": "bool", "curvature_radius": "float64"}
 _VALIDATION_DTYPES = {"joint": "str", "q": "float64", "target_torque": "float64", "realised_torque": "float64", "energy_torque": "float64"}
 
 
@@ -88,6 +96,7 @@ class _Made:
     """One joint's spool pair as the stage reports it."""
 
     profiles: list
+    outlines: list
     validation: pd.DataFrame
     files: dict
     metrics: list
@@ -123,8 +132,12 @@ def _pair(sp, settings, up: StageOutput, traj: pd.DataFrame, joint: int, name: s
     q_check = np.linspace(q_lo, q_hi, sp.check_points)
     check = check_pair(pair, q_check, w_of(q_check))
     peak = float(np.max(np.abs(check.w_target)))
-    profiles, files = [], {}
+    profiles, outlines, files = [], [], {}
     for label, s in (("variable", pair.spool1), ("constant", pair.spool2)):
+        arc = s.x.size  # _close_outline keeps the whole arc, reversed, then adds the hub closure
+        rho = np.concatenate([s.curvature_radius[::-1], np.full(s.outline_x.size - arc, np.nan)])
+        outlines.append(pd.DataFrame({"joint": name, "spool": label, "x": s.outline_x, "y": s.outline_y,
+                                      "wrapped": np.arange(s.outline_x.size) < arc, "curvature_radius": rho}))  # fmt: skip
         profiles.append(pd.DataFrame({"joint": name, "spool": label, "phi": s.phi, "radius": s.radius, "x": s.x, "y": s.y,
                                       "elongation": s.elongation, "force": s.force}))  # fmt: skip
         files[f"{name}_{label}.dxf"] = cad.dxf_text(cad.spool_dxf(s.outline_x, s.outline_y, units="mm")).encode()
@@ -148,7 +161,7 @@ def _pair(sp, settings, up: StageOutput, traj: pd.DataFrame, joint: int, name: s
         f"{settings.pre_extension * 1e3:.0f} mm; radius {radii.min() * 1e3:.1f}-{radii.max() * 1e3:.1f} mm; forward torque "
         f"error {100 * check.max_rel_error:.3g} % of the {peak:.3g} {w_unit} peak."
     )
-    return _Made(profiles, validation, files, metrics, note, _PairFacts(name, settings, pair, check.max_rel_error, peak, w_unit))
+    return _Made(profiles, outlines, validation, files, metrics, note, _PairFacts(name, settings, pair, check.max_rel_error, peak, w_unit))
 
 
 @dataclass(frozen=True)
@@ -241,7 +254,7 @@ STAGE = Stage(
     section="spool",
     reads=("spool", "limits.cable_bend_radius", "limits.spool_torque_error"),
     needs=("codesign",),
-    tables=("profiles", "validation"),
+    tables=("profiles", "outlines", "validation"),
     code=(
         "pnsa_cli.robot.model",
         "pnsa_cli.robot.urdf_check",

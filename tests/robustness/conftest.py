@@ -39,6 +39,8 @@ VALIDITY_FLAGS = (
     "rel_diff_defined",
     "has_paper_value",
     "in_range",
+    "wrapped",
+    "bounded",
 )
 # flags that mark a row not applicable when True (the equilibrium left the modelled range)
 INVALIDITY_FLAGS = ("beyond_range",)

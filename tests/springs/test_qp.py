@@ -278,3 +278,20 @@ def test_fig7_case_agrees_with_cvxpy():
     np.testing.assert_allclose(res.Y, Y.value, rtol=0, atol=1e-8 * np.abs(res.Y).max())
     eta = problem.constraints[0].dual_value
     assert np.array_equal(res.active_mask, eta > 1e-6 * max(1.0, eta.max()))
+
+
+@pytest.mark.parametrize("gap", [0.0, 1e-13, 1e-9, 1e-7])
+def test_two_bounds_at_one_joint_angle_are_one_bound(gap):
+    """Regression (issue 22: a UR5e whose shoulder sits at the same angle at two waypoints, each with the Fig. 7 bound,
+    ended in 'active stiffness constraints are inconsistent'). Bounds gap rad apart give the spring of the one bound
+    to gap times the profile's sensitivity (measured: 4.9e-10 at 1e-9 rad), and both hold."""
+    q, u0, w = fig7_samples()
+    grid = SpringGrid([q.min() - 0.02], [q.max() + 0.02], 6)
+    terms = spring_cost_terms(q, u0, w, grid)
+    one = StiffnessConstrainedSprings.for_grid(grid, stiffness_constraints(grid, [[0.2]], 0.5)).solve_design(optimal_springs(terms, LAMBDA7))
+    cons = stiffness_constraints(grid, [[0.2, 0.2 + gap]], 0.5)
+    two = StiffnessConstrainedSprings.for_grid(grid, cons).solve_design(optimal_springs(terms, LAMBDA7))
+    assert one.active_mask.all()  # the bound binds
+    np.testing.assert_allclose(two.Y, one.Y, rtol=0, atol=1e-6 * gap / 1e-9 + 1e-12 * np.abs(one.Y).max() + 1e-15)
+    # counted once, the second bound holds to its slope over the gap: |d^2w/dq^2| ~ 3 Nm/rad^2 here, so 3e-9 Nm/rad at 1e-9 rad
+    assert np.all(cons.A @ two.Y <= cons.b + 1e-8)

@@ -1,0 +1,215 @@
+"""Every limit-type verdict check of a run, derived again from the tables beside it (issue 22: "no check may
+pass while a table shows the violation").
+
+`rederive(run_dir)` reads a run folder's Parquet tables and its spec, recomputes each limit-type check it
+knows from those tables alone, and returns one line per disagreement (empty: the verdict is what the tables
+show). Two kinds of agreement are asked for:
+- the check's value is the number the tables give (to rounding of the same samples, REL), where the check is
+  computed from the very samples the table holds;
+- where the check is judged on something finer than the table (the exact peak speed of a Hermite trajectory
+  against its report-grid samples), the table's number may not exceed the check's: a table that shows a
+  violation therefore fails the check.
+Checks of other kinds (convergence, calibration fits, reproduction) are not limit checks and are not listed.
+Used on the example and paper runs (tests/stages/test_rederived.py) and on generated designs (tests/generated).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pnsa_cli.stages.spool import outline_concavity
+from pnsa_cli.tolerances import EMU_LIMIT_RTOL, SPOOL_POLY_CONVEX_REL_TOL
+from pnsa_cli.tracking import store
+
+REL = 1e-9  # the check and the table hold the same float64 samples: they differ by rounding at most
+STATUS_TOL = 1e-6  # the checks' own acceptance slack (velocity_limit: 1e-6; stiffness: 1e-9 absolute)
+
+
+def _table(run_dir: Path, stage: str, name: str) -> pd.DataFrame:
+    return store.read_table(run_dir / stage / f"{name}.parquet").frame
+
+
+def _checks(run_dir: Path, stage: str) -> dict[str, pd.Series]:
+    path = run_dir / stage / "checks.parquet"
+    if not path.is_file():
+        return {}
+    frame = store.read_table(path).frame
+    return {row.check: row for row in frame.itertuples(index=False)}
+
+
+def _same(problems: list[str], where: str, check, value: float, rel: float = REL) -> None:
+    scale = max(abs(value), abs(check.value), 1e-300)
+    if not abs(check.value - value) <= rel * scale + 1e-300:
+        problems.append(f"{where}: the check says {check.value!r}, the tables give {value!r}")
+
+
+def _status(problems: list[str], where: str, check, violated: bool) -> None:
+    if violated and check.status == "pass":
+        problems.append(f"{where} passes while its table shows the violation ({check.message})")
+    if not violated and check.status == "fail":
+        problems.append(f"{where} fails while its table shows no violation ({check.message})")
+
+
+def _codesign(run_dir: Path, spec: dict, problems: list[str]) -> None:
+    checks = _checks(run_dir, "codesign")
+    if not checks:
+        return
+    traj, lim, t2 = _table(run_dir, "codesign", "trajectory"), _table(run_dir, "codesign", "limits"), _table(run_dir, "codesign", "table2")
+    lim = lim.sort_values("joint")
+    opt = traj[(traj.design == "nonlinear") & (traj.trajectory == "optimal")]
+    if "effort_limit" in checks:
+        peak = opt.groupby("joint").u.apply(lambda u: float(np.max(np.abs(u)))).reindex(lim.joint).to_numpy()
+        effort = lim.effort_max.to_numpy(float)
+        ratio = np.where(np.isfinite(effort) & (effort > 0), peak / np.where(effort > 0, effort, 1.0), 0.0)
+        _same(problems, "codesign.effort_limit", checks["effort_limit"], float(np.max(ratio)))
+        _status(problems, "codesign.effort_limit", checks["effort_limit"], bool(np.any(ratio > 1.0)))
+    if "velocity_limit" in checks:
+        v_max = lim.v_max.to_numpy(float)
+        exact = t2[(t2.design == "nonlinear") & (t2.trajectory == "optimal")].set_index("joint").peak_speed.reindex(lim.joint).to_numpy()
+        _same(problems, "codesign.velocity_limit", checks["velocity_limit"], float(np.max(exact / v_max)))
+        sampled = opt.groupby("joint").qd.apply(lambda v: float(np.max(np.abs(v)))).reindex(lim.joint).to_numpy()
+        if float(np.max(sampled / v_max)) > checks["velocity_limit"].value * (1 + REL):
+            problems.append("codesign.velocity_limit: the trajectory table's samples are faster than the check's exact peak")
+        _status(problems, "codesign.velocity_limit", checks["velocity_limit"], bool(np.any(sampled / v_max > 1.0 + STATUS_TOL)))
+    if "joint_range" in checks:
+        rng = _table(run_dir, "codesign", "joint_range").sort_values("joint")
+        lo = np.where(rng.bounded, rng.q_lower, -np.inf)
+        hi = np.where(rng.bounded, rng.q_upper, np.inf)
+        q = {j: g.q.to_numpy() for j, g in opt.groupby("joint")}
+        beyond = np.array([max(float(np.max(q[j] - h)), float(np.max(lo_j - q[j]))) for j, lo_j, h in zip(rng.joint, lo, hi, strict=True)])
+        # the worst joint: by its excess where every joint has one unit, else by its excess relative to its range
+        kinds = {"m" if t == "prismatic" else "rad" for t in lim.type}
+        width = np.where(np.isfinite(hi - lo) & (hi > lo), hi - lo, 1.0)
+        j = int(np.argmax(beyond if len(kinds) == 1 else beyond / width))
+        _same(problems, "codesign.joint_range", checks["joint_range"], float(max(beyond[j], 0.0)), rel=1e-12)
+        _status(problems, "codesign.joint_range", checks["joint_range"], bool(np.any(beyond > 1e-9)))
+    for name, kind in (("stiffness_bounds", "fixed"), ("stiffness_bounds_cooptimised", "co-optimised")):
+        if name in checks:
+            pts = _table(run_dir, "codesign", "stiffness_points")
+            sel = pts[pts.trajectory == kind]
+            margin = float(np.min(sel.stiffness - sel.k_min))
+            _same(problems, f"codesign.{name}", checks[name], margin, rel=1e-12)
+            _status(problems, f"codesign.{name}", checks[name], margin < -1e-9)
+
+
+def _spool(run_dir: Path, spec: dict, problems: list[str]) -> None:
+    checks = _checks(run_dir, "spool")
+    if not checks:
+        return
+    outlines, val = _table(run_dir, "spool", "outlines"), _table(run_dir, "spool", "validation")
+    settings = dict(zip(_sprung_names(run_dir), spec["spool"]["joints"], strict=True))
+    made = list(dict.fromkeys(outlines.joint))
+    if "spool_realisable" in checks:
+        missing = [n for n in settings if n not in made]
+        _same(problems, "spool.spool_realisable", checks["spool_realisable"], float(len(missing)))
+        _status(problems, "spool.spool_realisable", checks["spool_realisable"], bool(missing))
+    if not made:
+        return
+    if "max_radius" in checks:
+        ratio = max(float(np.max(np.hypot(g.x, g.y))) / settings[j]["max_radius"] for (j, _), g in outlines.groupby(["joint", "spool"]))
+        _same(problems, "spool.max_radius", checks["max_radius"], ratio)
+        _status(problems, "spool.max_radius", checks["max_radius"], ratio > 1.0 + 1e-9)
+    if "outline_convex" in checks:
+        worst = max(outline_concavity(g.x.to_numpy(), g.y.to_numpy()) for _, g in outlines.groupby(["joint", "spool"]))
+        _same(problems, "spool.outline_convex", checks["outline_convex"], worst)
+        _status(problems, "spool.outline_convex", checks["outline_convex"], worst > SPOOL_POLY_CONVEX_REL_TOL)
+    if "cable_bend_radius" in checks:
+        tight = float(outlines[outlines.wrapped].curvature_radius.min())
+        _same(problems, "spool.cable_bend_radius", checks["cable_bend_radius"], tight)
+        _status(problems, "spool.cable_bend_radius", checks["cable_bend_radius"], tight < checks["cable_bend_radius"].limit)
+    if "torque_error" in checks:
+        worst = max(float(np.max(np.abs(g.realised_torque - g.target_torque)) / np.max(np.abs(g.target_torque))) for _, g in val.groupby("joint"))
+        _same(problems, "spool.torque_error", checks["torque_error"], worst, rel=1e-6)
+        _status(problems, "spool.torque_error", checks["torque_error"], worst > checks["torque_error"].limit)
+
+
+def _sprung_names(run_dir: Path) -> list[str]:
+    lim = _table(run_dir, "codesign", "limits").sort_values("joint")
+    return [str(n) for n, s in zip(lim.name, lim.sprung, strict=True) if s]
+
+
+_SLIDER = {"slider_force_limit": ("slider_force", True), "slider_speed_limit": ("slider_speed", True),
+           "drive_power_limit": ("slider_power_electrical", False)}  # fmt: skip
+_LAWS = {"": "emulation", "programmable_": "programmable", "cooptimised_": "cooptimised"}
+
+
+def _emulation(run_dir: Path, spec: dict, problems: list[str]) -> None:
+    checks = _checks(run_dir, "emulation")
+    if not checks:
+        return
+    sched = _table(run_dir, "emulation", "schedule")
+    for prefix, law in _LAWS.items():
+        rows = sched[sched.schedule == law]
+        for name, (column, absolute) in _SLIDER.items():
+            c = checks.get(prefix + name)
+            if c is None:
+                if len(rows) and name.split("_limit")[0] in ("slider_force", "slider_speed", "drive_power") and _limit_given(spec, name):
+                    problems.append(f"emulation.{prefix}{name}: the {law} law has samples and a limit, but no check")
+                continue
+            v = rows[column].abs().max() if absolute else rows[column].max()
+            _same(problems, f"emulation.{prefix}{name}", c, float(v))
+            _status(problems, f"emulation.{prefix}{name}", c, float(v) > c.limit * (1 + EMU_LIMIT_RTOL))
+    emu = sched[sched.schedule == "emulation"]
+    if "emulation_residual" in checks:
+        res = float(emu.residual.abs().max())
+        _same(problems, "emulation.emulation_residual", checks["emulation_residual"], res)
+        _status(problems, "emulation.emulation_residual", checks["emulation_residual"], res > checks["emulation_residual"].limit)
+    if "stable_branch" in checks:
+        _same(problems, "emulation.stable_branch", checks["stable_branch"], float(emu.k_joint.min()))
+
+
+def _limit_given(spec: dict, check_name: str) -> bool:
+    key = {"slider_force_limit": "slider_force", "slider_speed_limit": "slider_speed", "drive_power_limit": "drive_power"}[check_name]
+    return (spec.get("limits") or {}).get(key) is not None
+
+
+def _mechanism(run_dir: Path, spec: dict, problems: list[str]) -> None:
+    checks = _checks(run_dir, "mechanism")
+    if "slider_force_limit" in checks:
+        force = float(_table(run_dir, "mechanism", "datasheet_curves").hold_force.abs().max())
+        _same(problems, "mechanism.slider_force_limit", checks["slider_force_limit"], force)
+        _status(problems, "mechanism.slider_force_limit", checks["slider_force_limit"], force > checks["slider_force_limit"].limit)
+
+
+def _dynamics(run_dir: Path, spec: dict, problems: list[str]) -> None:
+    checks = _checks(run_dir, "dynamics")
+    if not checks:
+        return
+    tasks = _table(run_dir, "dynamics", "tasks")
+    on = tasks[tasks.in_range]
+    if "drive_power_limit" in checks:
+        peak = float(on.power.abs().max())
+        _same(problems, "dynamics.drive_power_limit", checks["drive_power_limit"], peak)
+        _status(problems, "dynamics.drive_power_limit", checks["drive_power_limit"], peak > checks["drive_power_limit"].limit)
+    if "slider_force_limit" in checks:
+        force = float(tasks.motor_force.abs().max())
+        _same(problems, "dynamics.slider_force_limit", checks["slider_force_limit"], force)
+        _status(problems, "dynamics.slider_force_limit", checks["slider_force_limit"], force > checks["slider_force_limit"].limit)
+    if "stance_deflection" in checks:
+        dq = float(on[on.task == "stance"].q.abs().max())
+        _same(problems, "dynamics.stance_deflection", checks["stance_deflection"], dq)
+        _status(problems, "dynamics.stance_deflection", checks["stance_deflection"], dq > checks["stance_deflection"].limit)
+    if "swing_flexion" in checks:
+        swing = tasks[tasks.task == "swing"]
+        c = checks["swing_flexion"]
+        if swing.in_range.all():
+            flex = float(swing.q.max())
+            _same(problems, "dynamics.swing_flexion", c, flex)
+            _status(problems, "dynamics.swing_flexion", c, flex < c.limit)
+        elif np.isfinite(c.value):
+            problems.append("dynamics.swing_flexion: the swing ran past the map, yet the check reports a flexion as a number")
+
+
+def rederive(run_dir: str | Path) -> list[str]:
+    """One line per limit-type check of the run whose verdict or value disagrees with its tables (module docstring)."""
+    run_dir = Path(run_dir)
+    import yaml
+
+    spec = yaml.safe_load((run_dir / "spec.yaml").read_text())  # the resolved spec: every default written out
+    problems: list[str] = []
+    for part in (_codesign, _spool, _emulation, _mechanism, _dynamics):
+        part(run_dir, spec, problems)
+    return problems
