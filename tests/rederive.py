@@ -102,10 +102,11 @@ def _spool(run_dir: Path, spec: dict, problems: list[str]) -> None:
     outlines, val = _table(run_dir, "spool", "outlines"), _table(run_dir, "spool", "validation")
     settings = dict(zip(_sprung_names(run_dir), spec["spool"]["joints"], strict=True))
     made = list(dict.fromkeys(outlines.joint))
+    missing = [n for n in settings if n not in made]
     if "spool_realisable" in checks:
-        missing = [n for n in settings if n not in made]
         _same(problems, "spool.spool_realisable", checks["spool_realisable"], float(len(missing)))
-        _status(problems, "spool.spool_realisable", checks["spool_realisable"], bool(missing))
+    elif missing:  # listed only when it fails
+        problems.append(f"spool: no pair for {missing}, yet no spool_realisable check fails")
     if not made:
         return
     if "max_radius" in checks:

@@ -75,12 +75,12 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
                            sprung_types, names),
         ),
     }  # fmt: skip
+    # listed only when it fails: a pair that was made is judged by the checks of the pair (spool_checks)
     checks = [Check(
-        "spool_realisable", "fail" if impossible else "pass",
-        "no spool pair as specified for " + "; ".join(f"{n} ({why})" for n, why in impossible) if impossible
-        else f"every sprung joint's spool pair was made ({', '.join(names)})",
+        "spool_realisable", "fail",
+        "no spool pair as specified for " + "; ".join(f"{n} ({why})" for n, why in impossible),
         float(len(impossible)), 0.0, "1",
-    )]  # fmt: skip
+    )] if impossible else []  # fmt: skip
     return StageOutput(tables=tables, metrics=metrics, notes=notes, files=files,
                        checks=checks + (spool_checks(judged, spec.limits) if judged else []))
 
