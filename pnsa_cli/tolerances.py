@@ -412,3 +412,27 @@ EMU_MAP_MARGIN = 0.02
 # A slider limit (limits.slider_speed, ...) counts as met up to this relative excess: the programmable
 # law is optimised onto the speed bound, which SLSQP meets to its feasibility tolerance (~1e-9).
 EMU_LIMIT_RTOL = 1e-6
+
+# --- spool parts, solids and manufacturing checks (spool/part.py, solid.py, manufacture.py) -----
+# Polygon points of the bore (and the anchor pocket) used by the wall-thickness check: the chord of a
+# 5 mm bore at 256 points sags 0.2 um, far below any wall a machinist would check.
+PART_BORE_N_POINTS = 256
+# Polygon points of the cam plate's rim from (24) (its solid is an exact circle; this is for checks).
+PART_CAM_N_POINTS = 720
+# Turning angles between consecutive edges of a pitch curve below -this [rad] count as concave: a
+# synthesised convex arc turns by ~1e-3 rad per edge, rounding of the points gives ~1e-13.
+MANUFACTURE_CONVEX_TURN_TOL = 1e-9
+# Cutting tools (bore, anchor pocket, hub) start and end this far [m] beyond the faces they open in,
+# so no boolean works on coincident faces (OpenCascade's weakest case); 0.1 mm is far above 1e-7 mm.
+SOLID_OVERCUT = 1e-4
+# Angular deflection [rad] of the solids' meshes: with the linear one it bounds the facets on small arcs
+# (the bore, the pocket); 0.2 rad keeps a 5 mm bore at ~32 facets.
+SOLID_ANGULAR_DEFLECTION = 0.2
+# Mesh nodes closer than this times the linear deflection are one node (edge nodes two faces share
+# agree to ~1e-12 mm; distinct nodes sit at least ~the deflection apart).
+SOLID_MERGE_REL_TOL = 1e-6
+# The solids' B-spline through the offset arc stays within this [m] of every offset point (OCCT's
+# PointsToBSpline): 0.1 um, 500 times below the 0.05 mm a section of the part is checked to.
+SOLID_SPLINE_TOL = 1e-7
+# Edges per block of the self-intersection test's pairwise arrays (memory bound, not accuracy).
+MANUFACTURE_SEGMENT_BLOCK = 256

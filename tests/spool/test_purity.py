@@ -12,7 +12,12 @@ import pnsa_cli.spool
 
 SPOOL = Path(pnsa_cli.spool.__file__).parent
 ALLOWED_PNSA = ("pnsa_cli.spool", "pnsa_cli.errors", "pnsa_cli.tolerances")
-ALLOWED_THIRD_PARTY = {"numpy", "scipy", "ezdxf"}
+ALLOWED_THIRD_PARTY = {"numpy", "scipy", "ezdxf", "build123d", "OCP"}
+# the cam plate's profile (24) comes from the cam's own module, not a copy of it
+CAM = ("pnsa_cli.mechanisms.cam", "pnsa_cli.mechanisms.closed_form")
+CAM_USERS = {"part.py", "solid.py"}
+# the B-rep kernel is imported by solid.py alone (~3.7 s): the checks and profiles stay numpy
+CAD_ONLY = {"ezdxf": {"cad.py"}, "build123d": {"solid.py"}, "OCP": {"solid.py"}}
 
 
 def _modules():
@@ -31,9 +36,10 @@ def test_imports_are_numerics_only(path):
         for name in names:
             top = name.split(".")[0]
             if top == "pnsa_cli":
-                assert name.startswith(ALLOWED_PNSA), f"{path.name} imports {name}"
-            elif top == "ezdxf":
-                assert path.name == "cad.py", f"{path.name} imports ezdxf (only cad.py may)"
+                ok = name.startswith(ALLOWED_PNSA) or (path.name in CAM_USERS and name in CAM)
+                assert ok, f"{path.name} imports {name}"
+            elif top in CAD_ONLY:
+                assert path.name in CAD_ONLY[top], f"{path.name} imports {top} (only {', '.join(sorted(CAD_ONLY[top]))} may)"
             else:
                 assert top in ALLOWED_THIRD_PARTY or top in sys.stdlib_module_names, f"{path.name} imports {name}"
 
