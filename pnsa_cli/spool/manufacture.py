@@ -16,6 +16,15 @@ Each returns a frozen ``ManufacturingCheck`` (``FrictionCheck`` for the two fric
 number, the limit, pass or fail, and where (array index, spool angle phi, body-frame point) with a
 message that says it. Arrays are in the synthesis' order: ``SpoolDesign.phi`` ascending, the clamp at
 phi[0], ``x``, ``y`` the pitch (contact) points [m] in the body frame. SI units throughout.
+
+For a synthesised spool and its part (``part.py``), the stage would call, e.g.::
+
+    wrap_convex(s.phi, s.x, s.y, phi_visited=(phi_lo, phi_hi))
+    bend_radius(s.phi, s.x, s.y, limits.cable_bend_radius, phi_visited=(phi_lo, phi_hi))
+    no_self_intersection(s.outline_x, s.outline_y)
+    g = groove_bottom(s, part.cable_radius)
+    wall_thickness(g.x, g.y, {"bore": bore_outline(part.bore), "anchor pocket": anchor_outline(s, part)}, min_wall)
+    pair_friction_torque_error(pair, mu, limits.spool_torque_error, q_visited=(q_lo, q_hi))
 """
 
 from __future__ import annotations

@@ -19,12 +19,13 @@ Importing this module imports build123d (about 3.7 s on the 2-core machine), whi
 
 API
 ---
-spool_solid(spool, part) -> Solid                one spool: groove, flanges, keyed bore, cable anchor
-pair_solid(pair, part, ...) -> Solid | Compound   both spools of a joint on one shaft (one part, or three)
-cam_solid(cam, thickness, bore) -> Solid          the PNSA's cam plate (24) with its bore
-step_bytes(shape) -> bytes                        AP214 STEP text, millimetres
-tessellate(shape, tolerance) -> Mesh              triangle mesh [m] (for STL and preview figures)
-stl_bytes(shape, tolerance) -> bytes              binary STL, millimetres
+spool_solid(spool: SpoolDesign, part: SpoolPart) -> Solid     one spool: groove, flanges, keyed bore, cable anchor
+pair_solid(pair: PairDesign, part, *, hub_length=None, hub_diameter=None, joined=True, q=0.0) -> Solid | Compound
+                                                  both spools of a joint on one shaft (one part, or three labelled)
+cam_solid(cam: CamParams, thickness, bore: Bore) -> Solid     the PNSA's cam plate (24) with its bore
+step_bytes(shape) -> bytes                        AP214 STEP text, millimetres, written to memory
+tessellate(shape, tolerance, angular_tolerance) -> Mesh       triangle mesh [m] (for preview figures)
+stl_bytes(shape, tolerance, angular_tolerance) -> bytes       binary STL of that mesh, millimetres
 """
 
 from __future__ import annotations

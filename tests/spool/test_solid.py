@@ -145,7 +145,7 @@ def test_step_round_trip_keeps_the_solid(reread, spool1_solid):
 
 
 def test_stl_is_watertight_with_the_b_rep_volume(solid, spool1_solid):
-    trimesh = pytest.importorskip("trimesh")  # the test extra; never part of the package
+    import trimesh  # the test extra; never part of the package
     data = solid.stl_bytes(spool1_solid, STL_TOL)
     mesh = trimesh.load(io.BytesIO(data), file_type="stl")
     assert mesh.is_watertight and mesh.is_winding_consistent
