@@ -2,7 +2,9 @@
 STL watertight with the B-rep's volume, the pair's mounting convention, the cam against (24).
 
 build123d (and so OpenCascade) is imported inside the fixtures, not at the top: both xdist workers
-collect every test module, and only the worker that runs these should pay its ~3.7 s import.
+collect every test module, and only the worker that runs these should pay its ~3.7 s import. That
+import alone is over the fast tier's ~3 s per test, so the whole module is in the slow tier (`make
+test` runs it; `make test-fast` keeps the numpy profiles and checks of test_part and test_manufacture).
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ import pytest
 from pnsa_cli.mechanisms.cam import cam_profile
 from pnsa_cli.mechanisms.closed_form import CamParams
 from pnsa_cli.spool.part import Bore, anchor, groove_bottom
+
+pytestmark = pytest.mark.slow  # the module docstring says why
 
 # Issue 26's tolerance between the cut part and the synthesis: a twentieth of a millimetre, what a
 # good FDM print or a finishing pass holds. The solid itself is far closer (see the measured values).
@@ -114,7 +118,6 @@ def test_step_section_is_the_pitch_curve_offset_by_the_cable_radius(reread, made
     assert Face(hole).area / 1e6 == pytest.approx(bore_area, rel=1e-9)
 
 
-@pytest.mark.slow  # a second spool's solid, ~1 s, for a reading the test above already bounds
 def test_the_radial_reading_of_pitch_radius_minus_cable_radius(solid, made_pair, made_part):
     # Read literally, "polar radius = pitch radius - cable radius at the same polar angle" holds only
     # where the curve's normal is radial: the groove bottom sits a along the normal n(theta), which on
@@ -198,7 +201,6 @@ def posed_pair(solid, made_pair, made_part):
             solid.pair_solid(made_pair, made_part, q=0.3, joined=False))
 
 
-@pytest.mark.slow
 def test_pair_spools_sit_on_one_shaft_turned_over(posed_pair, made_pair, made_part):
     joined, parts = posed_pair
     W, L, n, q, a = made_part.width, 2.0 * made_part.cable_diameter, made_pair.n, 0.3, made_part.cable_radius
@@ -226,7 +228,6 @@ def test_pair_spools_sit_on_one_shaft_turned_over(posed_pair, made_pair, made_pa
         assert len(holes) == 2
 
 
-@pytest.mark.slow
 def test_pair_mesh_is_closed(solid, posed_pair):
     m = solid.tessellate(posed_pair[0], 2e-5)
     edges = np.sort(np.concatenate([m.faces[:, [0, 1]], m.faces[:, [1, 2]], m.faces[:, [2, 0]]]), axis=1)
