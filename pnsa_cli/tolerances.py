@@ -421,6 +421,9 @@ EMU_LIMIT_RTOL = 1e-6
 # Polygon points of the bore (and the anchor pocket) used by the wall-thickness check: the chord of a
 # 5 mm bore at 256 points sags 0.2 um, far below any wall a machinist would check.
 PART_BORE_N_POINTS = 256
+# Largest distance of a spool solid's groove bottom from the pitch curve offset by the cable radius (issue 26:
+# what a good FDM print or a finishing pass holds, 0.05 mm; the solids measure ~1e-7 m)
+PART_SECTION_TOL = 5e-5
 # Polygon points of the cam plate's rim from (24) (its solid is an exact circle; this is for checks).
 PART_CAM_N_POINTS = 720
 # Turning angles between consecutive edges of a pitch curve below -this [rad] count as concave: a

@@ -9,7 +9,9 @@ show). Two kinds of agreement are asked for:
 - where the check is judged on something finer than the table (the exact peak speed of a Hermite trajectory
   against its report-grid samples), the table's number may not exceed the check's: a table that shows a
   violation therefore fails the check.
-Checks of other kinds (convergence, calibration fits, reproduction) are not limit checks and are not listed.
+Checks of other kinds (convergence, calibration fits, reproduction) are not limit checks and are not listed;
+nor are the part checks that need the solid itself (wall_thickness, part_section: tests/spool/test_solid.py
+reads the STEP back and cuts it), while stl_watertight is re-derived from the STL files.
 Used on the example and paper runs (tests/stages/test_rederived.py) and on generated designs (tests/generated).
 """
 
@@ -20,6 +22,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from pnsa_cli.report.figures.spool import stl_mesh
+from pnsa_cli.spool import manufacture
 from pnsa_cli.stages.spool import outline_concavity
 from pnsa_cli.tolerances import EMU_LIMIT_RTOL, SPOOL_POLY_CONVEX_REL_TOL
 from pnsa_cli.tracking import store
@@ -121,10 +125,50 @@ def _spool(run_dir: Path, spec: dict, problems: list[str]) -> None:
         tight = float(outlines[outlines.wrapped].curvature_radius.min())
         _same(problems, "spool.cable_bend_radius", checks["cable_bend_radius"], tight)
         _status(problems, "spool.cable_bend_radius", checks["cable_bend_radius"], tight < checks["cable_bend_radius"].limit)
+    if "no_self_intersection" in checks:
+        crossings = max(manufacture.no_self_intersection(g.x.to_numpy(), g.y.to_numpy()).value for _, g in outlines.groupby(["joint", "spool"]))
+        _same(problems, "spool.no_self_intersection", checks["no_self_intersection"], float(crossings))
+        _status(problems, "spool.no_self_intersection", checks["no_self_intersection"], crossings > 0)
+    if "wrap_convex" in checks:
+        prof = _table(run_dir, "spool", "profiles")
+        traj = _table(run_dir, "codesign", "trajectory")
+        opt = traj[(traj.design == spec["spool"]["design"]) & (traj.trajectory == spec["spool"]["trajectory"])]
+        lim = _table(run_dir, "codesign", "limits").set_index("name")
+        worst = []
+        for (j, side), g in prof.groupby(["joint", "spool"]):
+            q = opt[opt.joint == int(lim.loc[j, "joint"])].q
+            n = settings[j]["reduction_ratio"]
+            phi = g.phi.to_numpy()
+            lo, hi = (n * q.min(), n * q.max()) if side == "variable" else (-n * q.max(), -n * q.min())
+            lo, hi = max(lo, phi[0]), min(hi, phi[-1])
+            worst.append(manufacture.wrap_convex(phi, g.x.to_numpy(), g.y.to_numpy(), phi_visited=(lo, hi)).value)
+        _same(problems, "spool.wrap_convex", checks["wrap_convex"], float(min(worst)))
+        _status(problems, "spool.wrap_convex", checks["wrap_convex"], min(worst) < checks["wrap_convex"].limit)
+    if "friction_torque_error" in checks:
+        fr = _table(run_dir, "spool", "friction")
+        err = max(float(np.max(np.maximum(np.abs(g.winding_torque - g.target_torque), np.abs(g.unwinding_torque - g.target_torque)))
+                        / np.max(np.abs(g.target_torque))) for _, g in fr.groupby("joint"))
+        _same(problems, "spool.friction_torque_error", checks["friction_torque_error"], err, rel=1e-12)
+        _status(problems, "spool.friction_torque_error", checks["friction_torque_error"], err > checks["friction_torque_error"].limit)
+    if "stl_watertight" in checks:  # from the STL files themselves, through a mesh of our own
+        holes = max(_open_edges((run_dir / "spool" / f).read_bytes()) for f in (p.name for p in (run_dir / "spool").glob("*_*able.stl")))
+        _same(problems, "spool.stl_watertight", checks["stl_watertight"], float(holes))
+        _status(problems, "spool.stl_watertight", checks["stl_watertight"], holes > 0)
     if "torque_error" in checks:
         worst = max(float(np.max(np.abs(g.realised_torque - g.target_torque)) / np.max(np.abs(g.target_torque))) for _, g in val.groupby("joint"))
         _same(problems, "spool.torque_error", checks["torque_error"], worst, rel=1e-6)
         _status(problems, "spool.torque_error", checks["torque_error"], worst > checks["torque_error"].limit)
+
+
+def _open_edges(stl: bytes) -> int:
+    """Edges of an STL's triangles not shared by exactly two of them in opposite directions (0: watertight)."""
+    tri, _ = stl_mesh(stl)
+    V, idx = np.unique(np.round(tri.reshape(-1, 3), 9), axis=0, return_inverse=True)  # the file's float32 corners, merged
+    F = idx.reshape(-1, 3)
+    e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    _, inverse, count = np.unique(np.sort(e, axis=1), axis=0, return_inverse=True, return_counts=True)
+    forward = np.bincount(inverse.ravel(), weights=(e[:, 0] < e[:, 1]).astype(float), minlength=count.size)
+    return int(np.sum((count != 2) | (forward != 1)))
 
 
 def _sprung_names(run_dir: Path) -> list[str]:

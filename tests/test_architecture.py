@@ -1,5 +1,5 @@
 """The shape of the package, from its import graph: layers, no cycles, numerics that import only numerics,
-and stages whose declared code (`Stage.code`, hashed into their cache keys) is what they really import.
+and stages whose cache keys hash the code they really import (pipeline/code.py, read again here).
 
 `make lint` checks the layers with import-linter too; these tests keep `make test` honest on its own and
 see every import, also those inside functions (import-linter does too, but a lazy import is easy to miss).
@@ -180,10 +180,18 @@ def _stages():
 
 
 @pytest.mark.parametrize("stage", _stages(), ids=lambda s: s.name)
-def test_declared_code_is_exactly_what_the_stage_imports(stage):
+def test_a_stage_key_hashes_exactly_the_code_it_imports(stage):
+    """The key's code (pipeline/code.py, issue 23: derived, no longer a hand-kept list) against this file's own
+    scan of the import graph: two readings of the source must name the same modules."""
     from pnsa_cli.pipeline import graph
 
-    declared = {m for m in graph.expand_modules(stage.code) if MODULES[m].name != "__init__.py"}
-    real = code_closure(stage.run.__module__)
-    assert real - declared == set(), f"{stage.name}: add to Stage.code (its key misses them): {sorted(real - declared)}"
-    assert declared - real == set(), f"{stage.name}: Stage.code lists modules it never imports: {sorted(declared - real)}"
+    derived = {m for m in graph.stage_code(stage) if m != stage.run.__module__}
+    assert derived == code_closure(stage.run.__module__), stage.name
+
+
+def test_the_derived_code_sees_a_lazy_import():
+    """The numerics a stage imports inside a function (build123d's solids, ~4 s to import) are in its key."""
+    from pnsa_cli.pipeline import graph
+
+    spool = next(s for s in _stages() if s.name == "spool")
+    assert "pnsa_cli.spool.solid" in graph.stage_code(spool) and "pnsa_cli.spool.solid" in code_closure("pnsa_cli.stages.parts")

@@ -1,8 +1,9 @@
 """The stage registry: one visible list of stages, what a spec selects from it, and the cache keys.
 
-A stage's cache key hashes its name, its code (its own module and the modules it declares in
-`Stage.code`: numerics, tolerances, paper values, shared stage helpers), the resolved spec values it
-reads, and the keys of the stages it needs. It does not hash its neighbours' code, its figure module
+A stage's cache key hashes its name, its code (its own module and every module of pnsa_cli it imports,
+transitively, read from the source: numerics, tolerances, paper values, shared stage helpers; not the
+spec's models, errors, result containers or figures), the resolved spec values it reads, and the keys of
+the stages it needs. It does not hash its neighbours' code, its figure module
 or the spec module's prose. Changing one spec value therefore reruns exactly the stages that read it
 and those downstream; editing one stage's module reruns that stage and those downstream.
 
@@ -14,16 +15,14 @@ from __future__ import annotations
 
 import hashlib
 import importlib
-import inspect
 import json
-import pkgutil
 from collections.abc import Sequence
 from functools import cache
-from pathlib import Path
 from typing import Any
 
 from pnsa_cli import __version__
 from pnsa_cli.errors import SpecError
+from pnsa_cli.pipeline import code
 from pnsa_cli.results import CHECKS_TABLE
 from pnsa_cli.spec import Spec, section_values
 from pnsa_cli.stages import analytic, calibration, codesign, dynamics, emulation, mechanism, spool
@@ -99,22 +98,14 @@ def produced_tables(stage: Stage) -> tuple[str, ...]:
     return (*stage.tables, CHECKS_TABLE)
 
 
-def expand_modules(entries: Sequence[str]) -> tuple[str, ...]:
-    """Module names of `Stage.code` entries: a package stands for every module in it."""
-    out: list[str] = []
-    for entry in entries:
-        mod = importlib.import_module(entry)
-        if hasattr(mod, "__path__"):  # a package: itself and its modules
-            out.append(entry)
-            out.extend(f"{entry}.{m.name}" for m in pkgutil.iter_modules(mod.__path__))
-        else:
-            out.append(entry)
-    return tuple(sorted(set(out)))
+def stage_code(stage: Stage) -> tuple[str, ...]:
+    """The modules a stage runs and its key hashes: its module's import closure (pipeline/code.py)."""
+    return code.closure(stage.run.__module__)
 
 
 @cache
 def _module_source(module: str) -> str:
-    return Path(inspect.getfile(importlib.import_module(module))).read_text(encoding="utf-8")
+    return code.source_path(module).read_text(encoding="utf-8")
 
 
 @cache
@@ -127,8 +118,8 @@ def _hash_sources(modules: tuple[str, ...]) -> str:
 
 
 def code_hash(stage: Stage) -> str:
-    """Hash of the stage's own module and of every module it declares in `code`."""
-    return _hash_sources((stage.run.__module__, *expand_modules(stage.code)))
+    """Hash of the stage's own module and of every module it runs (its import closure)."""
+    return _hash_sources(stage_code(stage))
 
 
 def figure_hash(stage: Stage) -> str:

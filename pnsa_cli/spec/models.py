@@ -182,6 +182,24 @@ class Calibration(Section):
         return self
 
 
+class ShaftBore(Section):
+    """The shaft bore of a part (a spool, the cam plate) and what carries the torque: a D-flat, a keyway, or nothing."""
+
+    diameter: float = quantity("m", "Bore (shaft) diameter", gt=0, le=0.5)
+    key: Literal["flat", "keyway", "none"] = Field("flat", description="flat: a D-shaft's flat; keyway: a DIN 6885 slot; none: a press fit or pin")
+    depth: float | None = quantity("m", "Depth of the flat below the bore circle (default 0.1 diameter), or of the keyway beyond it "
+                                   "(default 0.125 diameter)", None, gt=0, le=0.5)  # fmt: skip
+    width: float | None = quantity("m", "Keyway width (default 0.25 diameter)", None, gt=0, le=0.5)
+
+
+class CamPart(Section):
+    """The PNSA's eccentric cam as a plate to cut or print (Braun 2018, (24): a circle of radius R centred 5R/8 from the axis)."""
+
+    thickness: float = quantity("m", "Plate thickness along the shaft", gt=0, le=0.2)
+    bore: ShaftBore = Field(description="The output shaft's bore")
+    mesh_tolerance: float = quantity("m", "Largest distance of the STL's triangles from the exact surface", 1e-5, gt=0, le=1e-3)
+
+
 class Mechanism(Section):
     """Exact large-deflection models of the PNSA's two mechanisms (Braun 2018, Sec. IV-A, IV-B)."""
 
@@ -198,6 +216,7 @@ class Mechanism(Section):
         description="Extension-spring elongation: 'pull_in' (leaf length drawn through the slider, conservative) or "
         "'printed' (F_e of (21) as printed); see docs/paper-notes.md",
     )
+    cam_part: CamPart | None = Field(None, description="The cam plate to make (STEP and STL of its solid, (24))")
     datasheet_settings: list[Annotated[float, Field(ge=0, le=0.95)]] = Field(
         default_factory=lambda: [0.0, 0.3, 0.6, 0.9],
         description="Slider positions of the datasheet curves [1]",
@@ -522,6 +541,32 @@ class SpoolJoint(Section):
         return self
 
 
+class Cable(Section):
+    """The cable that wraps each spool and pulls its linear spring (Schmit & Okada 2012, Sec. 6)."""
+
+    diameter: float = quantity("m", "Cable diameter: the groove is sized from it and its bottom is the pitch curve offset by half of it",
+                               gt=0, le=0.05)  # fmt: skip
+    bend_radius: float | None = quantity(
+        "m", "Smallest radius the cable may bend to (its data sheet); the cable_bend_radius check uses limits.cable_bend_radius, "
+        "else this", None, gt=0, le=1.0,
+    )  # fmt: skip
+    friction: float = quantity(
+        "1", "Friction coefficient of the cable where it turns over the guide at the spring's anchor: about 0.1-0.2 for a steel "
+        "cable over a polished eyelet, 0.001-0.005 for a guide pulley on ball bearings (Johnston et al. 2024 find it significant "
+        "on non-circular cams)", ge=0, le=1,
+    )  # fmt: skip
+
+
+class SpoolPartSpec(Section):
+    """The part cut or printed around each synthesised spool: groove, flanges, keyed bore and cable anchor."""
+
+    bore: ShaftBore = Field(description="The shaft bore (every spool of the run; a pair shares one shaft)")
+    groove_width: float | None = quantity("m", "Axial groove width (default 1.25 cable diameters)", None, gt=0, le=0.1)
+    flange_height: float | None = quantity("m", "Flange height above the groove bottom (default 2 cable diameters)", None, gt=0, le=0.1)
+    flange_thickness: float | None = quantity("m", "Axial thickness of each flange (default 1.5 cable diameters)", None, gt=0, le=0.1)
+    mesh_tolerance: float = quantity("m", "Largest distance of the STL's triangles from the exact surface", 1e-5, gt=0, le=1e-3)
+
+
 class Spool(Section):
     """Noncircular cable spools that realise the co-designed springs (Schmit & Okada 2012, Sec. 6)."""
 
@@ -535,6 +580,20 @@ class Spool(Section):
     outline_points: int = count("Points of each spool outline", 721, ge=31, le=100_001)
     check_points: int = count("Joint angles of the forward check (between the samples)", 1001, ge=11, le=100_001)
     joints: list[SpoolJoint] = Field(description="One entry per sprung joint (robot.springs), in joint order", min_length=1, max_length=100)
+    cable: Cable | None = Field(
+        None, description="The cable: with it the stage also checks the wrap, the outline, the bend radius and the cable friction "
+        "at the anchor's guide (a machinist's checks)",
+    )  # fmt: skip
+    part: SpoolPartSpec | None = Field(
+        None, description="The part around each spool (needs cable): STEP and STL solids of each spool and pair, the wall "
+        "thickness check against limits.min_wall, and a rendered preview",
+    )  # fmt: skip
+
+    @model_validator(mode="after")
+    def _part_needs_cable(self) -> Spool:
+        if self.part is not None and self.cable is None:
+            raise ValueError("part: needs spool.cable (the groove, anchor and checks are sized from the cable's diameter)")
+        return self
 
 
 class EmulationTransmission(Section):
@@ -633,8 +692,13 @@ class Limits(Section):
         "realise the designed spring", 0.01, gt=0, le=1,
     )
     cable_bend_radius: float | None = quantity(
-        "m", "Smallest bend radius of the spool cable: the spool outlines' radius of curvature must not be smaller", None, gt=0, le=1.0
+        "m", "Smallest bend radius of the spool cable: the spool outlines' radius of curvature must not be smaller "
+        "(default: spool.cable.bend_radius)", None, gt=0, le=1.0
     )
+    min_wall: float | None = quantity(
+        "m", "Thinnest wall a spool part may have between its groove bottom, bore, keyway and anchor pocket (the process's, "
+        "e.g. 1.0 mm for FDM printing, 0.5 mm machined aluminium)", None, gt=0, le=0.05,
+    )  # fmt: skip
 
 
 class Spec(Section):

@@ -19,7 +19,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from pnsa_cli.errors import NumericsError
+from pnsa_cli.errors import DesignInfeasible
 from pnsa_cli.mechanisms.cam import cam_offset, cam_profile
 from pnsa_cli.mechanisms.closed_form import CamParams
 from pnsa_cli.spool.synthesis import SpoolDesign
@@ -221,7 +221,7 @@ def _offset_profile(spool: SpoolDesign, s: float, what: str) -> Profile:
     scale = float(np.max(np.hypot(spool.outline_x, spool.outline_y)))
     if np.min(c) <= 0.0:
         i = int(np.argmin(c))
-        raise NumericsError(f"{what} of joint '{spool.joint}' does not enclose the axis: the offset of {abs(s) * 1e3:.3g} mm "
+        raise DesignInfeasible(f"{what} of joint '{spool.joint}' does not enclose the axis: the offset of {abs(s) * 1e3:.3g} mm "
                             f"crosses it at support line {i} of the outline")
     dq: list[int] = []
     for i in range(c.size):
@@ -240,7 +240,7 @@ def _offset_profile(spool: SpoolDesign, s: float, what: str) -> Profile:
     corners = [j for j in range(L) if not smooth[j]]
     arc_lines = [j for j in range(L) if arc[dq[j]] >= 0]
     if len(corners) < 2 or not arc_lines:
-        raise NumericsError(f"{what} of joint '{spool.joint}': the offset of {abs(s) * 1e3:.3g} mm leaves no wrapped arc")
+        raise DesignInfeasible(f"{what} of joint '{spool.joint}': the offset of {abs(s) * 1e3:.3g} mm leaves no wrapped arc")
     # the arc run starts at the corner before the first surviving cable line of the run (closure -> arc)
     first = next(j for j in corners if arc[dq[j]] >= 0 and arc[dq[j - 1]] < 0) if any(
         arc[dq[j]] >= 0 and arc[dq[j - 1]] < 0 for j in corners) else corners[0]
@@ -256,7 +256,7 @@ def _offset_profile(spool: SpoolDesign, s: float, what: str) -> Profile:
                 in_arc = False
                 n_arc = len(P)
                 if arc[line] >= 0:
-                    raise NumericsError(
+                    raise DesignInfeasible(
                         f"{what} of joint '{spool.joint}' folds the wrapped arc near ({P[-1][0]:.6g}, {P[-1][1]:.6g}) m: "
                         f"the offset of {abs(s) * 1e3:.3g} mm exceeds its radius of curvature there"
                     )

@@ -24,7 +24,8 @@ pair_solid(pair: PairDesign, part, *, hub_length=None, hub_diameter=None, joined
                                                   both spools of a joint on one shaft (one part, or three labelled)
 cam_solid(cam: CamParams, thickness, bore: Bore) -> Solid     the PNSA's cam plate (24) with its bore
 step_bytes(shape) -> bytes                        AP214 STEP text, millimetres, written to memory
-tessellate(shape, tolerance, angular_tolerance) -> Mesh       triangle mesh [m] (for preview figures)
+tessellate(shape, tolerance, angular_tolerance) -> Mesh       triangle mesh [m] (for preview figures; .open_edges)
+section_deviation(shape, spool, part) -> (m, points)          the solid's groove bottom against the synthesis
 stl_bytes(shape, tolerance, angular_tolerance) -> bytes       binary STL of that mesh, millimetres
 """
 
@@ -42,7 +43,7 @@ from OCP.TopAbs import TopAbs_REVERSED
 from OCP.TopLoc import TopLoc_Location
 from scipy.spatial import cKDTree
 
-from pnsa_cli.errors import NumericsError
+from pnsa_cli.errors import DesignInfeasible, NumericsError
 from pnsa_cli.mechanisms.closed_form import CamParams
 from pnsa_cli.spool.manufacture import wall_thickness
 from pnsa_cli.spool.pair import PairDesign
@@ -85,6 +86,16 @@ class Mesh:
         """Enclosed volume [m^3] by the divergence theorem (sum of signed tetrahedra from the origin)."""
         a, b, c = (self.vertices[self.faces[:, k]] for k in range(3))
         return float(np.sum(np.einsum("ij,ij->i", a, np.cross(b, c))) / 6.0)
+
+    @property
+    def open_edges(self) -> int:
+        """Edges not shared by exactly two triangles in opposite directions: 0 for a watertight, consistently
+        oriented surface (every slicer's condition), counted from the faces alone."""
+        e = np.concatenate([self.faces[:, [0, 1]], self.faces[:, [1, 2]], self.faces[:, [2, 0]]])
+        key = np.sort(e, axis=1)
+        _, inverse, count = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+        forward = np.bincount(inverse.ravel(), weights=(e[:, 0] < e[:, 1]).astype(float), minlength=count.size)
+        return int(np.sum((count != 2) | (forward != 1)))
 
 
 def _mm(x) -> np.ndarray:
@@ -147,7 +158,7 @@ def _spool_body(spool: SpoolDesign, part: SpoolPart) -> Solid:
     wall = wall_thickness(g.x, g.y, {"bore": bore_outline(part.bore), "anchor pocket": anchor_outline(spool, part)},
                           min_wall=np.finfo(float).eps)
     if wall.value <= 0.0:
-        raise NumericsError(f"spool of joint '{spool.joint}' cannot be cut: {wall.message}")
+        raise DesignInfeasible(f"spool of joint '{spool.joint}' cannot be cut: {wall.message}")
     f = flange_outline(spool, part)
     groove = _profile_face(_mm(g.x), _mm(g.y), g.n_arc)
     rim = _profile_face(_mm(f.x), _mm(f.y), f.n_arc)
@@ -226,7 +237,7 @@ def pair_solid(pair: PairDesign, part: SpoolPart, *, hub_length: float | None = 
     bx, by = bore_outline(part.bore)
     r_bore = float(np.max(np.hypot(bx, by))) * MM
     if not r_hub > r_bore:
-        raise NumericsError(f"hub of joint '{pair.joint}' ({2 * r_hub:.3g} mm across) does not clear its bore "
+        raise DesignInfeasible(f"hub of joint '{pair.joint}' ({2 * r_hub:.3g} mm across) does not clear its bore "
                             f"and key ({2 * r_bore:.3g} mm across)")
     s1 = _spool_body(pair.spool1, part)
     s2 = _spool_body(pair.spool2, part).rotate(Axis.X, 180.0).translate((0.0, 0.0, 2.0 * W + L))
@@ -264,7 +275,7 @@ def cam_solid(cam: CamParams, thickness: float, bore: Bore) -> Solid:
     bx, by = bore_outline(bore)
     reach = float(np.max(np.hypot(bx - cx, by - cy)))
     if reach >= cam.R:
-        raise NumericsError(f"cam bore and key reach {reach * 1e3:.3g} mm from the cam circle's centre, beyond "
+        raise DesignInfeasible(f"cam bore and key reach {reach * 1e3:.3g} mm from the cam circle's centre, beyond "
                             f"its radius R = {cam.R * 1e3:.3g} mm: the bore breaks through the rim")
     t = thickness * MM
     disc = Solid.make_cylinder(cam.R * MM, t).translate((cx * MM, cy * MM, 0.0))
@@ -272,6 +283,39 @@ def cam_solid(cam: CamParams, thickness: float, bore: Bore) -> Solid:
     out = _solid(disc.cut(hole), "cam plate")
     out.label = "cam"
     return out
+
+
+def section_deviation(shape: Solid, spool: SpoolDesign, part: SpoolPart, n: int = 4000) -> tuple[float, int]:
+    """How far the cut part's groove bottom is from where the synthesis puts it: (largest |distance to the
+    pitch curve - cable radius| [m], points compared), on the section of ``shape`` by the groove's mid-plane.
+
+    The groove bottom must lie one cable radius inside the synthesised pitch curve everywhere (the cable's
+    centreline on the pitch curve keeps the moment arm r of (S4)), except where the anchor's passage leaves
+    the groove. An independent check of the solid: it reads the B-rep OpenCascade built, not the profile
+    it was built from."""
+    from build123d import section
+
+    faces = section(shape, Plane.XY.offset(part.groove_mid_z * MM)).faces()
+    if len(faces) != 1:
+        raise NumericsError(f"the spool of joint '{spool.joint}' cut at its groove's mid-plane gives {len(faces)} faces, not one")
+    # edge by edge (a wire's own position_at walks all its edges for every point), points spread by length
+    edges = faces[0].outer_wire().edges()
+    lengths = np.array([e.length for e in edges])
+    counts = np.maximum(2, np.round(n * lengths / lengths.sum()).astype(int))
+    P = np.concatenate([np.array([tuple(v) for v in e.positions(np.linspace(0.0, 1.0, k, endpoint=False))])
+                        for e, k in zip(edges, counts, strict=True)])[:, :2] / MM
+    a = anchor(spool, part)
+    e = a.pocket - a.clamp
+    t = np.clip((P - a.clamp) @ e / (e @ e), 0.0, 1.0)
+    P = P[np.linalg.norm(P - (a.clamp + t[:, None] * e), axis=1) > a.pocket_radius + 2.0 * part.cable_radius]
+    A = np.column_stack([spool.outline_x, spool.outline_y])
+    E = np.roll(A, -1, axis=0) - A
+    dist = np.empty(P.shape[0])
+    for k in range(0, P.shape[0], 500):  # blocks keep the (points x edges) arrays small
+        Q = P[k:k + 500]
+        u = np.clip(np.einsum("nmk,mk->nm", Q[:, None, :] - A[None], E) / np.sum(E * E, axis=1), 0.0, 1.0)
+        dist[k:k + 500] = np.min(np.linalg.norm(Q[:, None, :] - (A[None] + u[..., None] * E[None]), axis=2), axis=1)
+    return float(np.max(np.abs(dist - part.cable_radius))), int(P.shape[0])
 
 
 def step_bytes(shape: Solid | Compound) -> bytes:
@@ -326,7 +370,11 @@ def tessellate(shape: Solid | Compound, tolerance: float, angular_tolerance: flo
 
 def stl_bytes(shape: Solid | Compound, tolerance: float, angular_tolerance: float = SOLID_ANGULAR_DEFLECTION) -> bytes:
     """Binary STL of the shape's mesh (``tessellate``), coordinates in millimetres (what slicers assume)."""
-    mesh = tessellate(shape, tolerance, angular_tolerance)
+    return mesh_stl_bytes(tessellate(shape, tolerance, angular_tolerance))
+
+
+def mesh_stl_bytes(mesh: Mesh) -> bytes:
+    """Binary STL of a mesh, coordinates in millimetres."""
     V = mesh.vertices * MM
     a, b, c = (V[mesh.faces[:, k]] for k in range(3))
     n = np.cross(b - a, c - a)

@@ -189,15 +189,5 @@ STAGE = Stage(
     reads=("analytic",),
     needs=("calibration",),
     tables=("stiffness", "curves", "minimal", "reproduction"),
-    code=(
-        "pnsa_cli.dynamics.models",
-        "pnsa_cli.mechanisms.actuators",
-        "pnsa_cli.mechanisms.closed_form",
-        "pnsa_cli.mechanisms.pnsa",
-        "pnsa_cli.papers.braun2018",
-        "pnsa_cli.stages.actuator",
-        "pnsa_cli.stages.common",
-        "pnsa_cli.tolerances",
-    ),
     key_metrics=("k_total_min", "q_m0_analytic"),
 )

@@ -202,17 +202,6 @@ STAGE = Stage(
     reads=("actuator", "calibration"),
     needs=(),
     tables=("parameters", "targets"),
-    code=(
-        "pnsa_cli.mechanisms.calibration",
-        "pnsa_cli.mechanisms.cam",
-        "pnsa_cli.mechanisms.closed_form",
-        "pnsa_cli.mechanisms.composite",
-        "pnsa_cli.mechanisms.elastica",
-        "pnsa_cli.mechanisms.equilibria",
-        "pnsa_cli.mechanisms.leaf_spring",
-        "pnsa_cli.stages.common",
-        "pnsa_cli.tolerances",
-    ),
     warn=warn,
     key_metrics=("a", "e"),
 )

@@ -38,8 +38,6 @@ class Stage:
     reads       -- spec paths whose resolved values enter the cache key
     needs       -- stages whose outputs this one consumes
     tables      -- the tables it produces (checked after it runs)
-    code        -- the numeric modules it imports (their source enters the cache key; a test checks
-                   the list against the module's real imports)
     requires    -- spec sections besides its own that must be present when it runs
     check       -- optional (spec) -> [(field path, message)]: feasibility checks too costly for the
                    pure parse (a URDF to load, inverse kinematics), run by `validate` and `run`
@@ -55,7 +53,6 @@ class Stage:
     reads: tuple[str, ...]
     needs: tuple[str, ...]
     tables: tuple[str, ...]
-    code: tuple[str, ...]
     requires: tuple[str, ...] = ()
     check: Callable[[Spec], list[tuple[str, str]]] | None = None
     warn: Callable[[Spec, list[str]], list[str]] | None = None

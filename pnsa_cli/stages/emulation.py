@@ -40,7 +40,6 @@ from pnsa_cli.papers import braun2018
 from pnsa_cli.results import Check, Metric, StageOutput, Table
 from pnsa_cli.spec import Spec
 from pnsa_cli.stages.actuator import calibrated_params
-from pnsa_cli.stages.codesign import STAGE as CODESIGN_STAGE
 from pnsa_cli.stages.codesign import codesign_robot, stop_windows
 from pnsa_cli.stages.codesigned import joint_samples, joint_type_of, spring_function, sprung_joint_names, sprung_joints, trajectory_nodes
 from pnsa_cli.stages.common import Stage
@@ -692,23 +691,6 @@ STAGE = Stage(
     ),
     needs=("calibration", "codesign"),
     tables=("schedule", "nodes", "comparison"),
-    # what codesign_robot and the co-optimisation run is the codesign stage's code; on top of it, the PNSA's
-    code=tuple(sorted({
-        *CODESIGN_STAGE.code,
-        "pnsa_cli.stages.codesign",
-        "pnsa_cli.dynamics.models",
-        "pnsa_cli.dynamics.power",
-        "pnsa_cli.emulation",
-        "pnsa_cli.mechanisms.actuators",
-        "pnsa_cli.mechanisms.cam",
-        "pnsa_cli.mechanisms.closed_form",
-        "pnsa_cli.mechanisms.composite",
-        "pnsa_cli.mechanisms.elastica",
-        "pnsa_cli.mechanisms.leaf_spring",
-        "pnsa_cli.papers.braun2018",
-        "pnsa_cli.stages.actuator",
-        "pnsa_cli.stages.codesigned",
-    })),
     requires=("actuator", "mechanism", "robot", "task", "codesign"),
     check=check,
     key_metrics=("residual_max", "total_energy_emulation", "total_energy_programmable", "total_energy_spool"),

@@ -21,7 +21,7 @@ from pnsa_cli.papers import braun2018
 from pnsa_cli.results import Check, Metric, StageOutput, Table
 from pnsa_cli.spec import Spec
 from pnsa_cli.stages.actuator import calibrated_params
-from pnsa_cli.stages.common import PaperValue, Stage, reproduction_table
+from pnsa_cli.stages.common import PaperValue, Stage, design_outcome, reproduction_table
 
 
 def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
@@ -82,8 +82,28 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
             PaperValue.of(braun2018.MOTOR_FORCE_AT_ORIGIN, sheet.motor_force_at_origin_max, tolerance=1e-9),
         ]
     )
-    return StageOutput(tables=tables, metrics=metrics, notes=_mechanism_notes(eq, sweep, sheet, p),
-                       checks=_checks(eq, sweep, sheet, m, spec.limits))
+    notes, checks = _mechanism_notes(eq, sweep, sheet, p), _checks(eq, sweep, sheet, m, spec.limits)
+    files = {}
+    if m.cam_part is not None:  # the cam plate of (24) to cut or print (issue 26)
+        made, why = design_outcome(lambda: _cam_files(c, m.cam_part))
+        if made is None:
+            checks.append(Check("cam_part_buildable", "fail", f"no cam plate can be cut as specified: {why}", 1.0, 0.0, "1"))
+        else:
+            files = made
+            notes.append(f"Cam plate (24): R = {c.R * 1e3:.3g} mm circle centred {0.625 * c.R * 1e3:.3g} mm from the axis, "
+                         f"{m.cam_part.thickness * 1e3:.3g} mm thick, bore {m.cam_part.bore.diameter * 1e3:.3g} mm ({m.cam_part.bore.key}): "
+                         "cam.step and cam.stl in mm")  # fmt: skip
+    return StageOutput(tables=tables, metrics=metrics, notes=notes, checks=checks, files=files)
+
+
+def _cam_files(c: cf.CamParams, cam_part) -> dict[str, bytes]:
+    """STEP and STL of the PNSA's cam plate (Braun 2018, (24): a circle of radius R centred 5R/8 from the axis)."""
+    from pnsa_cli.spool import solid
+    from pnsa_cli.spool.part import Bore
+
+    b = cam_part.bore
+    body = solid.cam_solid(c, cam_part.thickness, Bore(b.diameter, b.key, b.depth, b.width))
+    return {"cam.step": solid.step_bytes(body), "cam.stl": solid.stl_bytes(body, cam_part.mesh_tolerance)}
 
 
 def _mechanism_curves(f, p: cf.LeafParams, c: cf.CamParams) -> Table:
@@ -376,20 +396,5 @@ STAGE = Stage(
     reads=("mechanism", "limits.slider_force"),
     needs=("calibration",),
     tables=("curves", "cam", "stiffness", "equilibria", "datasheet", "datasheet_curves", "reproduction"),
-    code=(
-        "pnsa_cli.dynamics.models",
-        "pnsa_cli.mechanisms.actuators",
-        "pnsa_cli.mechanisms.cam",
-        "pnsa_cli.mechanisms.closed_form",
-        "pnsa_cli.mechanisms.composite",
-        "pnsa_cli.mechanisms.elastica",
-        "pnsa_cli.mechanisms.datasheet",
-        "pnsa_cli.mechanisms.equilibria",
-        "pnsa_cli.mechanisms.leaf_spring",
-        "pnsa_cli.papers.braun2018",
-        "pnsa_cli.stages.actuator",
-        "pnsa_cli.stages.common",
-        "pnsa_cli.tolerances",
-    ),
     key_metrics=("q_m0_exact", "q_eq_max"),
 )

@@ -17,6 +17,7 @@ from pnsa_cli.results import Check, Metric, StageOutput, Table
 from pnsa_cli.spec import Spec
 from pnsa_cli.stages.codesigned import joint_types, spring_nodes, sprung_joint_names, sprung_joints
 from pnsa_cli.stages.common import Stage
+from pnsa_cli.stages.parts import JointPart, friction_rows, judge_pair, part_checks, visited_range
 from pnsa_cli.tolerances import SPOOL_POLY_CONVEX_REL_TOL
 from pnsa_cli.units import column_unit, unit
 from pnsa_cli.units import per_joint as units_by_joint
@@ -34,7 +35,8 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     traj = up.tables["trajectory"].frame
     traj = traj[(traj.design == sp.design) & (traj.trajectory == sp.trajectory)]
     profiles, outlines, validation, metrics, files, notes, judged, impossible = [], [], [], [], {}, [], [], []
-    tick = progress("spools")
+    parts: dict[str, JointPart] = {}
+    tick = progress("spools and parts" if sp.part is not None else "spools")
     for k, ((joint, name), settings) in enumerate(zip(joints, sp.joints, strict=True)):
         try:
             made = _pair(sp, settings, up, traj, joint, name, types[joint - 1])
@@ -50,6 +52,11 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
         metrics += made.metrics
         notes.append(made.note)
         judged.append(made.facts)
+        if sp.cable is not None:  # a machinist's checks, and with spool.part the solids
+            pair = made.facts.pair
+            q_units = (unit("position", types[joint - 1]), unit("effort", types[joint - 1]))
+            parts[name] = judge_pair(pair, sp, spec.limits, visited_range(traj, joint, float(pair.q[0]), float(pair.q[-1])), q_units)
+            files.update(parts[name].files)
         tick(k + 1, len(joints))
     sprung_types = [types[j - 1] for j, _ in joints]
     names = [n for _, n in joints]
@@ -75,19 +82,49 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
                            sprung_types, names),
         ),
     }  # fmt: skip
+    if sp.cable is not None:
+        rows = friction_rows(parts)
+        kinds = [types[j - 1] for j, n in joints if n in parts]
+        tables["friction"] = Table(
+            pd.concat(rows, ignore_index=True) if rows else pd.DataFrame({c: pd.Series(dtype=t) for c, t in _FRICTION_DTYPES.items()}),
+            {"joint": "", "q": column_unit("position", kinds), "target_torque": column_unit("effort", kinds),
+             "winding_torque": column_unit("effort", kinds), "unwinding_torque": column_unit("effort", kinds), "guide_wrap": "rad",
+             "clamp_ratio": "1"},
+            "the pair's joint torque with capstan friction (spool.cable.friction) where each cable turns over its anchor's "
+            "guide, as the joint angle increases (winding) and decreases (unwinding), against the frictionless design; "
+            "guide_wrap: spool 1's cable bend at its guide; clamp_ratio: the least clamp tension over the spring force",
+            units_by_joint({"q": "position", "target_torque": "effort", "winding_torque": "effort", "unwinding_torque": "effort"},
+                           kinds, [n for _, n in joints if n in parts]),
+        )  # fmt: skip
     # listed only when it fails: a pair that was made is judged by the checks of the pair (spool_checks)
     checks = [Check(
         "spool_realisable", "fail",
         "no spool pair as specified for " + "; ".join(f"{n} ({why})" for n, why in impossible),
         float(len(impossible)), 0.0, "1",
     )] if impossible else []  # fmt: skip
-    return StageOutput(tables=tables, metrics=metrics, notes=notes, files=files,
-                       checks=checks + (spool_checks(judged, spec.limits) if judged else []))
+    bend = spec.limits.cable_bend_radius if spec.limits.cable_bend_radius is not None else (
+        None if sp.cable is None else sp.cable.bend_radius)
+    checks += spool_checks(judged, spec.limits, bend) if judged else []
+    checks += part_checks(parts) if parts else []
+    if sp.part is not None and parts:
+        notes.append(_part_note(sp, spec.limits))
+    return StageOutput(tables=tables, metrics=metrics, notes=notes, files=files, checks=checks)
+
+
+def _part_note(sp, limits) -> str:
+    b = sp.part.bore
+    return (f"Parts: cable {sp.cable.diameter * 1e3:.3g} mm (friction {sp.cable.friction:g} at the anchors' guides), bore "
+            f"{b.diameter * 1e3:.3g} mm ({b.key}); each spool as <joint>_<variable|constant>.step and .stl, each pair as "
+            f"<joint>_pair.step and .stl (spool 1, hub, spool 2 as they go onto one shaft); spool STLs to "
+            f"{sp.part.mesh_tolerance * 1e3:g} mm, millimetres" + ("" if limits.min_wall is not None else
+            "; no limits.min_wall given, so the walls are not judged"))  # fmt: skip
 
 
 _PROFILE_DTYPES = {"joint": "str", "spool": "str", "phi": "float64", "radius": "float64", "x": "float64", "y": "float64",
                    "elongation": "float64", "force": "float64"}  # fmt: skip
 _OUTLINE_DTYPES = {"joint": "str", "spool": "str", "x": "float64", "y": "float64", "wrapped": "bool", "curvature_radius": "float64"}
+_FRICTION_DTYPES = {"joint": "str", "q": "float64", "target_torque": "float64", "winding_torque": "float64", "unwinding_torque": "float64",
+                    "guide_wrap": "float64", "clamp_ratio": "float64"}  # fmt: skip
 _VALIDATION_DTYPES = {"joint": "str", "q": "float64", "target_torque": "float64", "realised_torque": "float64", "energy_torque": "float64"}
 
 
@@ -184,7 +221,7 @@ def outline_concavity(x: np.ndarray, y: np.ndarray) -> float:
     return float(-np.min(cross) / (np.max(px**2 + py**2) or 1.0))
 
 
-def spool_checks(pairs: list[_PairFacts], limits) -> list[Check]:
+def spool_checks(pairs: list[_PairFacts], limits, bend_radius: float | None = None) -> list[Check]:
     """Both spools within max_radius, outlines convex, cable bend radius, forward torque within 1 % of the peak."""
     over, worst_ratio = [], 0.0
     for f in pairs:
@@ -215,15 +252,18 @@ def spool_checks(pairs: list[_PairFacts], limits) -> list[Check]:
         else "every cut outline is convex, so the cable stays on it",
         worst, SPOOL_POLY_CONVEX_REL_TOL, "1",
     ))  # fmt: skip
-    if limits.cable_bend_radius is not None:
-        tight = min(((float(np.min(s.curvature_radius)), f.joint, label) for f in pairs
+    bend = limits.cable_bend_radius if bend_radius is None else bend_radius
+    if bend is not None:
+        tight = min(((float(np.min(s.curvature_radius)), f.joint, label, s) for f in pairs
                      for label, s in (("variable", f.pair.spool1), ("constant", f.pair.spool2))), key=lambda t: t[0])
-        ok = tight[0] >= limits.cable_bend_radius
+        i = int(np.argmin(tight[3].curvature_radius))
+        ok = tight[0] >= bend
         checks.append(Check(
             "cable_bend_radius", "pass" if ok else "fail",
-            f"the tightest wrap is {tight[0] * 1e3:.2f} mm on the {tight[1]} {tight[2]} spool "
-            f"({'at least' if ok else 'below'} the cable's {limits.cable_bend_radius * 1e3:.2f} mm bend radius)",
-            tight[0], float(limits.cable_bend_radius), "m",
+            f"the tightest wrap is {tight[0] * 1e3:.2f} mm on the {tight[1]} {tight[2]} spool at phi = {tight[3].phi[i]:.4g} rad, "
+            f"({tight[3].x[i] * 1e3:.4g}, {tight[3].y[i] * 1e3:.4g}) mm "
+            f"({'at least' if ok else 'below'} the cable's {bend * 1e3:.2f} mm bend radius)",
+            tight[0], float(bend), "m",
         ))  # fmt: skip
     bad = max(pairs, key=lambda f: f.torque_error)
     limit = float(limits.spool_torque_error)
@@ -252,21 +292,8 @@ STAGE = Stage(
     run=run,
     figures="pnsa_cli.report.figures.spool",
     section="spool",
-    reads=("spool", "limits.cable_bend_radius", "limits.spool_torque_error"),
+    reads=("spool", "limits.cable_bend_radius", "limits.spool_torque_error", "limits.min_wall"),
     needs=("codesign",),
     tables=("profiles", "outlines", "validation"),
-    code=(
-        "pnsa_cli.robot.model",
-        "pnsa_cli.robot.urdf_check",
-        "pnsa_cli.spool.cad",
-        "pnsa_cli.spool.forward",
-        "pnsa_cli.spool.pair",
-        "pnsa_cli.spool.synthesis",
-        "pnsa_cli.springs.hermite",
-        "pnsa_cli.stages.codesigned",
-        "pnsa_cli.stages.common",
-        "pnsa_cli.tolerances",
-        "pnsa_cli.units",
-    ),
     check=check,
 )

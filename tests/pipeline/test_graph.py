@@ -77,7 +77,7 @@ def test_the_schema_offers_exactly_the_registry_stage_names():
 
 
 def _fake(name, needs=(), section="x"):
-    return Stage(name=name, run=None, figures=None, section=section, reads=(), needs=needs, tables=(), code=())
+    return Stage(name=name, run=None, figures=None, section=section, reads=(), needs=needs, tables=())
 
 
 @pytest.fixture
@@ -213,7 +213,7 @@ def package_copies(tmp_path_factory):
     edits = {
         "before": None,
         "spool_note": ("stages/spool.py", "forward torque \"\n", "forward torque (edited) \"\n"),
-        "spool_figure": ("report/figures/spool.py", '"torque profile"', '"torque profile (edited)"'),
+        "spool_figure": ("report/figures/spool.py", '"spool outlines (body frame)"', '"spool outlines (body frame, edited)"'),
         "leaf_spring": ("mechanisms/leaf_spring.py", "FE_READINGS = ", "# an edited comment\nFE_READINGS = "),
     }
     hashes = {}
