@@ -28,6 +28,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from pnsa_cli.report.figures.common import figure_legend  # noqa: E402
 from pnsa_cli.sweep.grid import Grid  # noqa: E402
 
 KEY = "grey cell or gap: no value there (the run failed, or the metric is not defined); grey ×: an infeasible design; red ★: the best point"
@@ -133,7 +134,8 @@ def metric_vs_parameter(
         if not numeric:
             ax.set_xticks(xs, [_fmt(v) for v in x_values], rotation=30)
     if others and len(order) <= MAX_LEGEND_SERIES:
-        axes[0].legend(fontsize=7)
+        # every panel has the same series: one key for the figure, right of the panels, where it covers no point
+        figure_legend(fig, *axes[0].get_legend_handles_labels(), fontsize=7)
     return fig
 
 

@@ -100,3 +100,53 @@ def test_best_point_and_infeasible_designs_are_marked():
     cells = _offsets(heat.axes[0])
     assert cells[red] == [(2.0, 0.0)] and cells[(0.35, 0.35, 0.35, 1.0)] == [(0.0, 1.0)]  # (column, row) of the cells
     assert "grey cell or gap: no value there" in heat._supxlabel.get_text()
+
+
+def _covering_sweep():
+    """A 5 x 6 grid whose lines (one per y) visit every height at every x: a legend inside any panel covers a point."""
+    grid = make_grid([Group((Param("s.x", (1.0, 2.0, 3.0, 4.0, 5.0)),)), Group((Param("s.y", (1, 2, 3, 4, 5, 6)),))])
+    points = grid.points()
+    frame = pd.DataFrame(
+        {
+            "point": range(len(points)),
+            "s.x": [p["s.x"] for p in points],
+            "s.y": [p["s.y"] for p in points],
+            "status": ["complete"] * len(points),
+            "verdict": ["feasible"] * len(points),
+        }
+    )
+    frame["m"] = (frame["s.x"] + frame["s.y"]) % 6  # series j is a saw tooth shifted by j: every (x, m) cell is hit
+    frame["n"] = (2 * frame["s.x"] - frame["s.y"]) % 6
+    frame.loc[2, "verdict"] = "infeasible"
+    return grid, frame
+
+
+def _plotted_points(fig):
+    """Display coordinates of every plotted point: line markers and scatter offsets, of every axes."""
+    fig.canvas.draw()
+    out = []
+    for ax in fig.axes:
+        for line in ax.get_lines():
+            xy = line.get_xydata()
+            out.append(ax.transData.transform(xy[np.isfinite(xy).all(axis=1)]))
+        for coll in ax.collections:
+            out.append(coll.get_offset_transform().transform(coll.get_offsets()))
+    return np.vstack(out)
+
+
+def _legends(fig):
+    return [leg for leg in [*fig.legends, *(ax.get_legend() for ax in fig.axes)] if leg is not None]
+
+
+def test_sweep_legend_covers_no_point():
+    grid, frame = _covering_sweep()
+    for group in (0, 1):
+        fig = metric_vs_parameter(frame, grid, group, ["m", "n"], {}, best=7)
+        points = _plotted_points(fig)
+        legends = _legends(fig)
+        assert len(legends) == 1  # one key for the panels, which all show the same series
+        box = legends[0].get_window_extent()
+        inside = (points[:, 0] >= box.x0) & (points[:, 0] <= box.x1) & (points[:, 1] >= box.y0) & (points[:, 1] <= box.y1)
+        assert not inside.any(), f"the legend covers {int(inside.sum())} plotted points: {points[inside].tolist()}"
+        # and it is inside the figure, not cut off
+        assert box.x1 <= fig.bbox.x1 + 1 and box.y0 >= fig.bbox.y0 - 1 and box.y1 <= fig.bbox.y1 + 1
