@@ -22,6 +22,7 @@ from pnsa_cli.report.html import (
     esc,
     fmt,
     full,
+    ident,
     page,
     png_figure,
     table,
@@ -141,7 +142,7 @@ def _choices_html(run_dir: Path, notes: dict[str, str], spec: dict[str, Any]) ->
         else:
             used_cell = f"<td title='{esc(start_full)}'>{esc(start_text)}</td>"
             source = "the spec"
-        rows.append(f"<tr><td><code>{esc(field)}</code></td>{used_cell}<td>{esc(source)}</td><td>{esc(reason)}</td></tr>")
+        rows.append(f"<tr><td><code class='id'>{ident(field)}</code></td>{used_cell}<td>{esc(source)}</td><td>{esc(reason)}</td></tr>")
     head = "<tr><th>field</th><th>value the models used</th><th>from</th><th>reason</th></tr>"
     return f"<div class='scroll'><table><thead>{head}</thead><tbody>{''.join(rows)}</tbody></table></div>"
 
@@ -157,7 +158,7 @@ def _summary_cards(metrics: pd.DataFrame, stages: Sequence[str], key_metrics: Ma
             unit = "" if r.unit in ("1", "bool") else r.unit
             title = f"{stage}.{name} = {full(r.value)} {r.unit}: {r.description}"
             cards.append(
-                f"<div class='card' title='{esc(title)}'><div class='k'>{esc(stage)}.{esc(name)}</div>"
+                f"<div class='card' title='{esc(title)}'><div class='k'>{ident(stage + '.' + name)}</div>"
                 f"<div><span class='v'>{esc(fmt(r.value))}</span><span class='u'>{esc(unit)}</span></div></div>"
             )
     return f"<div class='cards'>{''.join(cards)}</div>" if cards else ""

@@ -15,7 +15,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from pnsa_cli.report.html import TocEntry, anchor, details, esc, fmt, full, page, png_figure, toc, verdict_word
+from pnsa_cli.report.html import TocEntry, anchor, details, esc, fmt, full, ident, page, png_figure, toc, verdict_word
 from pnsa_cli.tracking import store
 from pnsa_cli.tracking.diff import RunDiff, format_relative, spec_change
 
@@ -50,7 +50,7 @@ def _spec_table(diff: RunDiff) -> str:
     if not len(rows):
         return "<p>No spec field differs" + ("" if diff.design.same else " within the sections both specs have") + ".</p>"
     body = "".join(
-        f"<tr><td><code>{esc(r.path)}</code></td><td>{esc(r.unit)}</td><td>{esc(r.a)}</td><td>{esc(r.b)}</td>"
+        f"<tr><td><code class='id'>{ident(r.path)}</code></td><td>{esc(r.unit)}</td><td>{esc(r.a)}</td><td>{esc(r.b)}</td>"
         f"<td class='num'>{esc(spec_change(r.a, r.b))}</td></tr>"
         for r in rows.itertuples()
     )
@@ -64,7 +64,7 @@ def _metric_rows(frame: pd.DataFrame) -> str:
     body = []
     for r in frame.itertuples():
         cls = " class='changed'" if r.differs else ""
-        cells = [f"<td><code>{esc(r.metric)}</code></td>", f"<td>{esc(r.unit)}</td>"]
+        cells = [f"<td><code class='id'>{ident(r.metric)}</code></td>", f"<td>{esc(r.unit)}</td>"]
         for v in (r.a, r.b, r.change):
             cells.append(f"<td class='num' title='{esc(full(v))}'>{esc(fmt(v))}</td>")
         cells.append(f"<td class='num' title='{esc(full(r.rel_change))}'>{esc(format_relative(r.rel_change, r.status))}</td>")

@@ -10,6 +10,7 @@ from __future__ import annotations
 import base64
 import html
 import math
+import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -59,7 +60,8 @@ details>summary{cursor:pointer;font-weight:600;font-size:.92rem}
 .banner.failed{background:#fdecec;border-color:#8b0000}
 .cards{display:grid;grid-template-columns:repeat(auto-fill,minmax(12.5rem,1fr));gap:.6rem;margin:.6rem 0}
 .card{border:1px solid #e4e4e7;border-radius:6px;padding:.5rem .7rem;min-width:0}
-.card .k{font-size:.78rem;color:#52525b;overflow-wrap:anywhere}
+.card .k{font-size:.78rem;color:#52525b}
+.id,.card .k{overflow-wrap:normal;word-break:normal}
 .card .v{font-size:1.2rem;font-variant-numeric:tabular-nums}
 .card .u{font-size:.85rem;color:#52525b;margin-left:.2rem}
 .s-pass{color:#1b5e20;font-weight:600}.s-warn{color:#9a5b00;font-weight:600}.s-fail{color:#b71c1c;font-weight:600}
@@ -70,6 +72,13 @@ details>summary{cursor:pointer;font-weight:600;font-size:.92rem}
 
 def esc(value: Any) -> str:
     return html.escape(str(value), quote=True)
+
+
+def ident(name: Any) -> str:
+    """An identifier (``codesign.multistart_abandoned_nonlinear``) escaped for a page, with a line-break
+    opportunity (``<wbr>``) after each ``_`` and ``.``: it wraps between its words, never inside one (the CSS
+    class ``id``, and ``.card .k``, turn off the breaking anywhere that long prose in cells needs)."""
+    return re.sub(r"([._])", r"\1<wbr>", esc(name))
 
 
 def anchor(*parts: str) -> str:
@@ -211,7 +220,7 @@ def verdict_banner(verdict: dict[str, Any] | None, checks: pd.DataFrame, run_sta
     for name, kind in [(n, "fail") for n in failed] + [(n, "warn") for n in warned]:
         row = by_name.get(name)
         message = row.message if row is not None else "(no message: the check is not in the stage's checks table)"
-        items.append(f"<li><span class='s-{kind}'>{kind}</span> <code>{esc(name)}</code>: {esc(message)}</li>")
+        items.append(f"<li><span class='s-{kind}'>{kind}</span> <code class='id'>{ident(name)}</code>: {esc(message)}</li>")
     n_checks = len(checks)
     head = VERDICT_HEADS[status] + (f" ({n_checks} check{'s' if n_checks != 1 else ''})" if status == "feasible" and n_checks else "")
     listed = f"<ul>{''.join(items)}</ul>" if items else ""
@@ -234,7 +243,7 @@ def checks_table(checks: pd.DataFrame) -> str:
     for r in frame.itertuples():
         body.append(
             "<tr>"
-            f"<td class='s-{esc(r.status)}'>{esc(r.status)}</td><td><code>{esc(r.check)}</code></td>"
+            f"<td class='s-{esc(r.status)}'>{esc(r.status)}</td><td><code class='id'>{ident(r.check)}</code></td>"
             f"{num_cell(r.value)}{num_cell(r.limit)}<td>{esc(r.unit)}</td><td>{esc(r.message)}</td></tr>"
         )
     head = "".join(f"<th>{h}</th>" for h in CHECK_HEADERS.values())

@@ -154,8 +154,11 @@ class Browser:
     # -- pages ------------------------------------------------------------------------------------
 
     def render(self, path: Path, width: int = 1280, height: int = 900, screenshot: Path | None = None,
-               clip_height: int | None = None, clip_top: int = 0, clip_at: str | None = None) -> dict[str, Any]:
+               clip_height: int | None = None, clip_top: int = 0, clip_at: str | None = None,
+               measure: str | None = None) -> dict[str, Any]:
         """Open a local file at the given viewport; return its facts, console errors and the URLs it requested.
+
+        measure    -- a JavaScript expression evaluated in the loaded page; its JSON value is the result's `measured`
 
         screenshot -- write a PNG of the page there: the viewport, or `clip_height` px from `clip_top` (or from
                       the element with id `clip_at`, when given)
@@ -174,6 +177,11 @@ class Browser:
             if "exceptionDetails" in facts:
                 raise BrowserError(f"the check script failed: {facts['exceptionDetails']}")
             result = facts["result"]["value"]
+            if measure is not None:
+                got = self.call("Runtime.evaluate", {"expression": measure, "returnByValue": True}, session=session)
+                if "exceptionDetails" in got:
+                    raise BrowserError(f"the measuring script failed: {got['exceptionDetails']}")
+                result["measured"] = got["result"]["value"]
             if screenshot is not None:
                 if clip_at is not None:
                     where = f"document.getElementById({json.dumps(clip_at)}).getBoundingClientRect().top + window.scrollY"

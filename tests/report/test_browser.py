@@ -12,8 +12,10 @@ from __future__ import annotations
 from pathlib import Path
 from urllib.parse import urlparse
 
+import pandas as pd
 import pytest
 
+from pnsa_cli.report import build, html
 from pnsa_cli.report.build import reproduction_documents, reproduction_rows
 from pnsa_cli.tracking import store
 from tests.conftest import SPECS, run_main
@@ -112,3 +114,43 @@ def test_the_checks_see_a_page_that_breaks_them(browser, tmp_path):
     for needle in ("console error", "image 'broken' did not load", "TOC link #nowhere has no target", "scrolls sideways",
                    "wider than the viewport: div", "request leaves the page: http://127.0.0.1:9/x.png"):
         assert needle in text, (needle, problems)
+
+
+# Per element: the characters after which its text moves to a new line. A break is between words when the
+# character before it is `_`, `.` or white space (the <wbr> after `_` and `.` splits the text nodes there).
+LINE_BREAKS = r"""
+(() => [...document.querySelectorAll('.card .k, td code')].map(el => {
+  const walker = document.createTreeWalker(el, NodeFilter.SHOW_TEXT);
+  const chars = [];
+  for (let node = walker.nextNode(); node; node = walker.nextNode()) {
+    for (let i = 0; i < node.length; i++) {
+      const range = document.createRange(); range.setStart(node, i); range.setEnd(node, i + 1);
+      const rects = range.getClientRects();
+      if (rects.length) chars.push({c: node.data[i], top: rects[0].top});
+    }
+  }
+  const after = [];
+  for (let i = 1; i < chars.length; i++) if (chars[i].top > chars[i - 1].top + 2) after.push(i);
+  return {text: el.textContent, lines: after.length + 1, breaks: after.map(i => [el.textContent.slice(0, i), chars[i - 1].c])};
+}))()
+"""
+
+
+def test_metric_cards_and_check_names_never_break_mid_word_in_chromium(browser, tmp_path):
+    """Regression (issue 22): at 1280 px `codesign.saving_nonlinear_optim|al` broke inside a word. Measured: every line
+    break in a card's name and in a check name comes after `_` or `.`, and some of them do wrap (the test sees wrapping)."""
+    names = ["multistart_abandoned_nonlinear", "saving_nonlinear_optimal", "mean_abs_u2_none_optimal", "cost_nonlinear_optimal",
+             "stiffness_constraint_met_at_every_waypoint"]
+    metrics = pd.DataFrame({"stage": "codesign", "metric": names, "value": 0.9858, "unit": "N^2 m^2 s", "description": "d"})
+    cards = build._summary_cards(metrics, ["codesign"], {"codesign": names})
+    message = "a long message that takes the table's width, so that the check column is as narrow as its content lets it be " * 3
+    checks = pd.DataFrame({"stage": "codesign", "check": names, "status": "pass", "value": 1.0, "limit": 1.0, "unit": "1", "message": message})
+    body = f"<h1>cards</h1>{cards}<h2>checks</h2>{html.checks_table(checks)}"
+    target = tmp_path / "names.html"
+    target.write_text(html.page("names", html.toc("names", []), body))
+    facts = browser.render(target, width=WIDTH, measure=LINE_BREAKS)
+    measured = facts["measured"]
+    assert len(measured) == 2 * len(names)
+    mid_word = [(m["text"], before) for m in measured for before, c in m["breaks"] if c not in "_. "]
+    assert not mid_word, mid_word
+    assert any(m["lines"] > 1 for m in measured)  # the layout does wrap names: the check above is not vacuous

@@ -24,6 +24,7 @@ import pytest
 
 from pnsa_cli.pipeline import graph
 from pnsa_cli.report import build
+from pnsa_cli.report import html as page_html
 from pnsa_cli.results import Check, Table, checks_table
 from pnsa_cli.tracking import store
 from tests.conftest import SMALL_SPEC, run_main
@@ -109,7 +110,7 @@ def test_report_has_metrics_spec_and_choices(report):
     spec_text = (run_dir / "spec.yaml").read_text()
     assert "<pre>" + html.escape(spec_text) + "</pre>" in page
     # small.yaml calibrates nothing: the choice shown is the spec's own value, with its unit
-    assert "<tr><td><code>actuator.a</code></td><td title='0.0286'>0.0286 m</td><td>the spec</td>" in page
+    assert "<tr><td><code class='id'>actuator.<wbr>a</code></td><td title='0.0286'>0.0286 m</td><td>the spec</td>" in page
     assert "Paper values reproduced" in page and "Braun 2018, C.5" in page
     assert "run status <span class='s-complete'>complete</span>" in page
 
@@ -154,6 +155,35 @@ def test_report_escapes_spec_text(tmp_path, paper_runs):
     assert "<script" not in page.lower()
     assert all(src.startswith("data:image/png;base64,") for _, src in IMG.findall(page))  # no injected <img>
     assert html.escape(evil) in page
+
+
+LONG_NAMES = ("multistart_abandoned_nonlinear", "saving_nonlinear_optimal", "mean_abs_u2_none_optimal")
+
+
+def _css_rule(selector: str) -> str:
+    found = re.search(r"(?:^|[}\n])" + re.escape(selector) + r"\{([^}]*)\}", page_html.CSS)
+    assert found, selector
+    return found.group(1)
+
+
+def test_metric_cards_and_check_names_never_break_mid_word():
+    """Regression (issue 22): `codesign.saving_nonlinear_optim|al` broke inside a word at 1280 px. An identifier may
+    wrap only after `_` or `.`: a <wbr> there, and neither `overflow-wrap: anywhere` nor `word-break: break-all`."""
+    metrics = pd.DataFrame({"stage": "codesign", "metric": list(LONG_NAMES), "value": 1.0, "unit": "1", "description": "d"})
+    cards = build._summary_cards(metrics, ["codesign"], {"codesign": LONG_NAMES})
+    assert "<div class='k'>codesign.<wbr>multistart_<wbr>abandoned_<wbr>nonlinear</div>" in cards
+    checks = pd.DataFrame({"stage": "codesign", "check": list(LONG_NAMES), "status": "pass", "value": 1.0, "limit": 1.0, "unit": "1",
+                           "message": "m"})
+    rows = page_html.checks_table(checks)
+    assert "<td><code class='id'>multistart_<wbr>abandoned_<wbr>nonlinear</code></td>" in rows
+    # the only break opportunities inside a name are the <wbr>s: no text run of a name is split otherwise
+    for name in LONG_NAMES:
+        assert page_html.ident(name).replace("<wbr>", "") == name and page_html.ident(name).count("<wbr>") == name.count("_")
+    assert "overflow-wrap:anywhere" not in _css_rule(".card .k")
+    id_rule = _css_rule(".id,.card .k")  # the identifier class overrides `code{overflow-wrap:anywhere}`
+    assert "overflow-wrap:normal" in id_rule and "word-break:normal" in id_rule
+    assert "break-all" not in page_html.CSS
+    assert page_html.ident("a<b>_c") == "a&lt;b&gt;_<wbr>c"  # escaped first, so a name cannot inject markup
 
 
 def test_fmt_rounds_to_four_significant_digits():
@@ -211,13 +241,13 @@ def test_verdict_banner_is_at_the_top_with_every_non_passing_check(tmp_path, pap
     assert page.index("id='verdict'") < page.index("id='summary'") < page.index("id='stage-analytic'")
     assert f"<div class='head'>{html.escape(head)}" in banner.group(2)
     for c in listed:
-        assert f"<code>analytic.{c.name}</code>: {html.escape(c.message)}" in banner.group(2)
+        assert f"<code class='id'>{page_html.ident('analytic.' + c.name)}</code>: {html.escape(c.message)}" in banner.group(2)
     assert banner.group(2).count("<li>") == len(listed)
     if checks:  # the stage's checks table, failures first, open when something did not pass
         section = page[page.index("id='stage-analytic'"):]
         assert ("<details id='checks-analytic' open>" in section) == bool(listed)
         for c in checks["analytic"]:
-            assert f"<td class='s-{c.status}'>{c.status}</td><td><code>{c.name}</code></td>" in section
+            assert f"<td class='s-{c.status}'>{c.status}</td><td><code class='id'>{page_html.ident(c.name)}</code></td>" in section
 
 
 def test_choices_show_the_calibrated_value_beside_the_starting_value(tmp_path, paper_runs):
@@ -226,17 +256,17 @@ def test_choices_show_the_calibrated_value_beside_the_starting_value(tmp_path, p
                            "lower": [0.005, float("nan")], "upper": [0.2, float("nan")]})
     store.write_table(run / "calibration" / "parameters.parquet", Table(params, {c: "" for c in params.columns}))
     page = build.report_html(run, KEY_METRICS)
-    assert ("<tr><td><code>actuator.a</code></td><td class='num' title='0.08731717'>0.08732 m</td>"
+    assert ("<tr><td><code class='id'>actuator.<wbr>a</code></td><td class='num' title='0.08731717'>0.08732 m</td>"
             "<td>calibrated, from the spec&#x27;s starting value 0.0286 m</td>") in page
     # e is not calibrated here: the models used the spec's value
-    assert "<tr><td><code>actuator.e</code></td><td title='0.02'>0.02 m</td><td>the spec</td>" in page
+    assert "<tr><td><code class='id'>actuator.<wbr>e</code></td><td title='0.02'>0.02 m</td><td>the spec</td>" in page
     # a spec that leaves a out and starts the fit at the unknown's initial value (as the paper spec does)
     spec = store.parse_spec_text((run / "spec.yaml").read_text())
     spec["actuator"]["a"] = None
     spec["calibration"] = {"unknowns": [{"name": "a", "lower": 0.005, "upper": 0.2, "initial": 0.03}]}
     (run / "spec.yaml").write_text(store.dump_yaml(spec))
     page = build.report_html(run, KEY_METRICS)
-    assert ("<tr><td><code>actuator.a</code></td><td class='num' title='0.08731717'>0.08732 m</td>"
+    assert ("<tr><td><code class='id'>actuator.<wbr>a</code></td><td class='num' title='0.08731717'>0.08732 m</td>"
             "<td>calibrated, from the starting value 0.03 m (calibration.unknowns)</td>") in page
 
 

@@ -268,7 +268,7 @@ def test_plots_write_a_self_contained_page_with_every_common_figure_overlaid(pap
     for name in ("analytic_stiffness", "analytic_curves", "analytic_modes"):
         assert f"<figure id='overlay-analytic-{name}'><img alt='{name}' src='data:image/png;base64," in page
         assert f"<a href='#overlay-analytic-{name}'>" in page  # in the table of contents
-    assert "same design: &#x27;small-pnsa&#x27;" in page and "<code>actuator.cam.k_c</code>" in page and "+14.2 %" in page
+    assert "same design: &#x27;small-pnsa&#x27;" in page and "<code class='id'>actuator.<wbr>cam.<wbr>k_<wbr>c</code>" in page and "+14.2 %" in page
     assert "relative change = (B − A) / |A|" in page
 
 
