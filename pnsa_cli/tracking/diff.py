@@ -35,6 +35,14 @@ def summarise_files(flat: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def shown_value(value: Any) -> str:
+    """A spec value as the diff shows it: its repr, with a text's white space normalised first. A folded YAML
+    block (`description: >`) ends with a newline, which the repr would show as a literal `\\n`."""
+    if isinstance(value, str):
+        return repr(" ".join(value.split()))
+    return repr(value)
+
+
 def flatten(data: Any, prefix: str = "") -> dict[str, Any]:
     """Nested dicts as {dotted.path: leaf}; lists stay leaves."""
     if not isinstance(data, dict):
@@ -216,17 +224,15 @@ def diff_runs(run_a: Path, run_b: Path, rtol: float = 1e-9, atol: float = 0.0) -
     flat_a, flat_b = summarise_files(flatten(spec_a)), summarise_files(flatten(spec_b))
     common = set(design.common_sections) | set(_NOT_SECTIONS)
     absent = "<absent>"
-    rows = [
-        {
-            "path": k,
-            "unit": spec_unit(k),
-            "a": repr(flat_a.get(k, absent)) if k in flat_a else absent,
-            "b": repr(flat_b.get(k, absent)) if k in flat_b else absent,
-            "section_in_both": k.split(".", 1)[0] in common,
-        }
-        for k in sorted(set(flat_a) | set(flat_b), key=lambda p: (p.split(".", 1)[0] not in common, p))
-        if flat_a.get(k, absent) != flat_b.get(k, absent)
-    ]
+    rows = []
+    for k in sorted(set(flat_a) | set(flat_b), key=lambda p: (p.split(".", 1)[0] not in common, p)):
+        if flat_a.get(k, absent) == flat_b.get(k, absent):
+            continue
+        a = shown_value(flat_a[k]) if k in flat_a else absent
+        b = shown_value(flat_b[k]) if k in flat_b else absent
+        if a == b:  # texts that differ in white space only: show exactly how
+            a, b = repr(flat_a[k]), repr(flat_b[k])
+        rows.append({"path": k, "unit": spec_unit(k), "a": a, "b": b, "section_in_both": k.split(".", 1)[0] in common})
     spec = pd.DataFrame(rows, columns=["path", "unit", "a", "b", "section_in_both"])
     return RunDiff(design, metric_rows(run_a, run_b, rtol, atol), spec, _stages(run_a), _stages(run_b))
 

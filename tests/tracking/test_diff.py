@@ -14,6 +14,7 @@ import json
 import math
 import re
 import shutil
+import time
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -285,3 +286,36 @@ def test_plots_of_runs_without_common_stages_name_what_is_missing(tmp_path, pape
     page = target.read_text()
     assert "<li>only run A ran: calibration, analytic</li>" in page and "<li>only run B ran: spool</li>" in page
     assert "The two runs have no stage in common: nothing to overlay." in page
+
+
+def test_folded_description_shows_no_literal_newline_in_diffs(tmp_path):
+    """Regression (issue 22): a folded `description: >` ends with a newline, which `pnsa diff` showed as a literal
+    `\\n` (its repr) in the terminal table, the JSON and the diff page. The text is shown with its white space
+    normalised; a difference in white space only is still shown, exactly."""
+    text = SMALL_SPEC.read_text()
+    start = text.index("description: >")
+    end = text.index("actuator:", start)
+    folded = text[:start] + "description: >\n  A short design,\n  folded over two lines.\n" + text[end:]
+    spec = tmp_path / "folded.yaml"
+    spec.write_text(folded)
+    out = tmp_path / "runs"
+    for extra in ((), ("--set", "description=An edited description.")):
+        r = run_main("run", spec, "--out", out, "-q", "--no-figures", *extra)
+        assert r.code == 0, r.stderr
+        time.sleep(1.05)  # a run id per second
+    assert store.parse_spec_text(spec.read_text())["description"].endswith("\n")  # the YAML does end with one
+    table = run_main("diff", "latest~1", "latest", "--out", out)
+    (row,) = [line for line in table.out_lines if line.startswith("│ description")]
+    assert "'A short design, folded over two lines.'" in row and "'An edited description.'" in row and "\\n" not in row
+    payload = json.loads(run_main("diff", "latest~1", "latest", "--out", out, "--format", "json").stdout)
+    (field,) = payload["spec"]
+    assert (field["a"], field["b"]) == ("'A short design, folded over two lines.'", "'An edited description.'")
+    page = tmp_path / "diff.html"
+    assert run_main("diff", "latest~1", "latest", "--out", out, "--html", page).code == 0
+    assert "\\n" not in page.read_text() and "A short design, folded over two lines." in page.read_text()
+    # texts that differ only in white space are not shown as equal: their reprs, newline and all
+    r = run_main("run", spec, "--out", out, "-q", "--no-figures", "--set", "description=A short design, folded over two lines.")
+    assert r.code == 0, r.stderr
+    payload = json.loads(run_main("diff", "latest~2", "latest", "--out", out, "--format", "json").stdout)
+    (field,) = payload["spec"]
+    assert field["a"] == repr("A short design, folded over two lines.\n") and field["b"] == repr("A short design, folded over two lines.")
