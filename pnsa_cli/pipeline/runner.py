@@ -29,7 +29,7 @@ from pnsa_cli.results import Metric, StageOutput
 from pnsa_cli.spec import Spec, resolved_dict
 from pnsa_cli.stages.common import Stage
 from pnsa_cli.tracking import runs, store
-from pnsa_cli.tracking.diff import flatten
+from pnsa_cli.tracking.diff import file_summary, flatten, is_file_content
 
 
 @dataclass
@@ -114,6 +114,11 @@ def _progress(console: Console | None) -> Iterator[_Bars]:
             raise
 
 
+def _shown(path: str, value: Any) -> str:
+    """A spec value in an explanation: its repr, or for a file's contents (robot.urdf_xml) its length and hash."""
+    return file_summary(value) if is_file_content(path, value) else repr(value)
+
+
 def explain(stage: Stage, inputs: dict[str, Any], hit: bool, force: bool, previous: dict[str, Any] | None) -> str:
     """Why a stage reruns or is reused, in one line."""
     if force:
@@ -131,7 +136,7 @@ def explain(stage: Stage, inputs: dict[str, Any], hit: bool, force: bool, previo
     old, new = flatten(before.get("reads", {})), flatten(inputs["reads"])
     changed = [k for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k)]
     if changed:
-        shown = ", ".join(f"{k}: {old.get(k)!r} -> {new.get(k)!r}" for k in changed[:4])
+        shown = ", ".join(f"{k}: {_shown(k, old.get(k))} -> {_shown(k, new.get(k))}" for k in changed[:4])
         more = f" and {len(changed) - 4} more" if len(changed) > 4 else ""
         reasons.append(f"spec values changed ({shown}{more})")
     ups = [n for n in inputs["upstream"] if before.get("upstream", {}).get(n) != inputs["upstream"][n]]

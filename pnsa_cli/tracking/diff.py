@@ -27,12 +27,19 @@ from pnsa_cli.tracking import store
 _NOT_SECTIONS = ("name", "description", "stages", "notes", "limits")
 
 
+def is_file_content(path: str, value: Any) -> bool:
+    """Whether a spec field carries a file's contents (robot.urdf_xml, read when the spec is loaded)."""
+    return path.endswith("urdf_xml") and isinstance(value, str)
+
+
+def file_summary(text: str) -> str:
+    """A file's contents for display: its length and the first 12 hex digits of its sha256."""
+    return f"<{len(text)} characters, sha256 {hashlib.sha256(text.encode()).hexdigest()[:12]}>"
+
+
 def summarise_files(flat: dict[str, Any]) -> dict[str, Any]:
     """Replace file contents carried in a spec (robot.urdf_xml) by their length and hash, for display."""
-    return {
-        k: (f"<{len(v)} characters, sha256 {hashlib.sha256(v.encode()).hexdigest()[:12]}>" if k.endswith("urdf_xml") and isinstance(v, str) else v)
-        for k, v in flat.items()
-    }
+    return {k: (file_summary(v) if is_file_content(k, v) else v) for k, v in flat.items()}
 
 
 def shown_value(value: Any) -> str:

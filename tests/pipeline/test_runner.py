@@ -12,6 +12,7 @@ import shutil
 import subprocess
 import sys
 from datetime import UTC, datetime, timedelta
+from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
@@ -71,6 +72,49 @@ def test_changed_value_reruns_and_explain_names_the_field(paper_runs):
     assert f"    {why}" in paper_runs.kc_cli.out_lines
     assert "    reused: an identical entry is in the cache" in paper_runs.rerun_cli.out_lines
     assert all(s["explain"] == "reruns: --force" for s in manifest(paper_runs.forced)["stages"].values())
+
+
+PENDULUM_SPEC = """name: pendulum-explain
+robot: {urdf: pendulum.urdf, end_effector: end_effector}
+task:
+  period: 3.0
+  periodic: true
+  waypoints:
+    - {name: low, t: [0.0, 0.5], joints: [-0.5]}
+    - {name: high, t: [1.5, 2.0], joints: [0.6]}
+    - {name: back, t: [3.0, 3.0], joints: [-0.5]}
+codesign: {time_intervals: 12, spring_intervals: 4, max_iterations: 20, lambda_sweep: [0.2], spring_range: [[-1.0, 1.0]]}
+"""
+
+
+def test_explain_prints_a_hash_of_the_urdf_never_its_text(tmp_path):
+    """Regression (issue 22): `--explain` after an edit of the URDF printed robot.urdf_xml's whole text, before
+    and after. It prints each version's length and sha256 (12 hex digits), computed here with hashlib."""
+    import hashlib
+
+    urdf = tmp_path / "pendulum.urdf"
+    before = (REPO / "specs" / "robots" / "pendulum.urdf").read_text()
+    assert '<mass value="1"/>' in before
+    after = before.replace('<mass value="1"/>', '<mass value="1.5"/>')
+    urdf.write_text(before)
+    spec = tmp_path / "pendulum.yaml"
+    spec.write_text(PENDULUM_SPEC)
+    out = tmp_path / "runs"
+    r = run_main("run", spec, "--out", out, "--no-figures")
+    assert r.code == 0, r.stderr
+    urdf.write_text(after)
+    r = run_main("run", spec, "--out", out, "--no-figures", "--explain")
+    assert r.code == 0, r.stderr
+
+    def summary(text):
+        return f"<{len(text)} characters, sha256 {hashlib.sha256(text.encode()).hexdigest()[:12]}>"
+
+    why = f"runs: spec values changed (robot.urdf_xml: {summary(before)} -> {summary(after)})"
+    assert any(line.strip() == why for line in r.out_lines), r.stdout
+    printed = r.stdout + r.stderr
+    assert "<robot" not in printed and "<?xml" not in printed and "inertia" not in printed
+    run_dir = Path(r.out_lines[-1].rsplit(" -> ", 1)[1].strip())
+    assert manifest(run_dir)["stages"]["codesign"]["explain"] == why  # and the manifest (the report's Stages table)
 
 
 def test_an_edited_stage_module_reruns_only_that_stage_and_explain_says_why(tmp_path, paper_runs):
