@@ -14,6 +14,7 @@ from typing import Any
 
 import pandas as pd
 
+from pnsa_cli.papers import designs
 from pnsa_cli.report.html import (
     TocEntry,
     anchor,
@@ -81,8 +82,31 @@ _REPRODUCTION_COLUMNS = ("source", "quantity", "paper", "ours", "unit", "abs_dif
 _REPRODUCTION_CELLS = {"rel_diff": _relative_text, "tolerance": _tolerance_text}
 
 
-def _reproduction_html(frame: pd.DataFrame) -> str:
-    return table(frame, headers=_REPRODUCTION_HEADERS, hide=("rel_diff_defined",), cells=_REPRODUCTION_CELLS)
+def _reproduction_html(frame: pd.DataFrame, judged: bool = True) -> str:
+    """The reproduction rows; judged=False (not the paper's design) leaves out the verdict and its tolerance."""
+    hide = ("rel_diff_defined",) if judged else ("rel_diff_defined", "verdict", "tolerance")
+    return table(frame, headers=_REPRODUCTION_HEADERS, hide=hide, cells=_REPRODUCTION_CELLS)
+
+
+def paper_design(spec: dict[str, Any], stage: str) -> str | None:
+    """None where this stage's design is its paper's (so its reproduction rows reproduce the paper), else why not.
+
+    The rule (pnsa_cli/papers/designs.py): Braun 2018's stages need the prototype's actuator (leaf, extension
+    spring, cam of Figs. 5(b), 6); the codesign stage needs `codesign.compare_with_table2` (the paper's arm and task).
+    """
+    if stage in designs.BRAUN2018_STAGES:
+        differs = []
+        for path, number in designs.BRAUN2018_ACTUATOR.items():
+            value = _lookup(spec, path)
+            if not isinstance(value, int | float) or isinstance(value, bool) or abs(value - number.value) > 1e-9 * abs(number.value):
+                differs.append(f"{path} is {_spec_value(value, number.unit)[0] if value != '' else 'not given'}, "
+                               f"the prototype's {_spec_value(number.value, number.unit)[0]} ({number.source})")
+        if differs:
+            return "the actuator is not Braun 2018's prototype: " + "; ".join(differs[:3]) + (f"; and {len(differs) - 3} more" if len(differs) > 3 else "")
+        return None
+    if stage == "codesign" and not _lookup(spec, "codesign.compare_with_table2"):
+        return "codesign.compare_with_table2 is off: the robot and task are not said to be Schmit & Okada 2012's arm and Table 1"
+    return None
 
 
 def _spec_value(value: Any, unit: str = "") -> tuple[str, str]:
@@ -261,7 +285,7 @@ def report_html(run_dir: Path, key_metrics: Mapping[str, Sequence[str]] | None =
         parts.append("<section id='stages'><h2>Stages</h2>" + table(pd.DataFrame(stage_rows), cells={"seconds": lambda r: fmt(r["seconds"], 3)}) + "</section>")
     stage_entries: list[TocEntry] = []
     for name in stages:
-        section, entry = _stage_section(run_dir, name, checks, metrics)
+        section, entry = _stage_section(run_dir, name, checks, metrics, spec)
         if section:
             parts.append(section)
             stage_entries.append(entry)
@@ -283,7 +307,8 @@ def report_html(run_dir: Path, key_metrics: Mapping[str, Sequence[str]] | None =
     return page(f"pnsa {run_id}", toc(run_id, entries), "".join(parts))
 
 
-def _stage_section(run_dir: Path, name: str, checks: pd.DataFrame, metrics: pd.DataFrame) -> tuple[str, TocEntry | None]:
+def _stage_section(run_dir: Path, name: str, checks: pd.DataFrame, metrics: pd.DataFrame,
+                   spec: dict[str, Any] | None = None) -> tuple[str, TocEntry | None]:
     folder = run_dir / name
     if not (folder / "stage.json").is_file():
         return "", None
@@ -304,9 +329,17 @@ def _stage_section(run_dir: Path, name: str, checks: pd.DataFrame, metrics: pd.D
     repro = store.read_table(folder / "reproduction.parquet").frame if "reproduction" in tables else None
     if repro is not None and len(repro):  # a stage that reproduced nothing this run (e.g. not the paper's task) shows none
         rid = anchor("reproduction", name)
-        parts.append(f"<h3 id='{rid}'>Paper values reproduced</h3>")
-        parts.append(_reproduction_html(repro))
-        children.append(TocEntry("paper values", rid, []))
+        not_paper = paper_design(spec or {}, name)
+        if not_paper is None:
+            parts.append(f"<h3 id='{rid}'>Paper values reproduced</h3>")
+            parts.append(_reproduction_html(repro))
+            children.append(TocEntry("paper values", rid, []))
+        else:  # the same rows, but they reproduce nothing: no verdict, and the heading says so
+            parts.append(f"<h3 id='{rid}'>The paper's values beside this design's (not the paper's design)</h3>")
+            parts.append(f"<p class='note'>Not the paper's design ({esc(not_paper)}), so these rows do not reproduce "
+                         "the paper: they show its numbers beside this design's, without a verdict.</p>")
+            parts.append(_reproduction_html(repro, judged=False))
+            children.append(TocEntry("paper's values (not its design)", rid, []))
     for table_name, heading, render in _STAGE_TABLES.get(name, []):
         frame = store.read_table(folder / f"{table_name}.parquet").frame if table_name in tables else None
         if frame is not None and len(frame):

@@ -27,7 +27,7 @@ from pnsa_cli.report import build
 from pnsa_cli.report import html as page_html
 from pnsa_cli.results import Check, Table, checks_table
 from pnsa_cli.tracking import store
-from tests.conftest import SMALL_SPEC, run_main
+from tests.conftest import REPO, SMALL_SPEC, SPECS, run_main
 
 IMG = re.compile(r"<img\b[^>]*\bsrc=(['\"])(.*?)\1", re.S)
 KEY_METRICS = {s.name: s.key_metrics for s in graph.STAGES}
@@ -342,3 +342,47 @@ def test_reproduce_lists_failed_specs_and_exits_1(tmp_path):
 def test_reproduce_without_specs_is_a_spec_error(tmp_path):
     r = run_main("reproduce", tmp_path, "--out", tmp_path / "runs", "-q")
     assert (r.code, r.err_lines) == (2, [f"{tmp_path}: no *.yaml specs"])
+
+
+# ----------------------------------------------------------------------------------------------
+# "Paper values reproduced" only on the papers' designs (issue 22)
+
+
+def test_the_paper_specs_are_the_papers_designs():
+    """The rule's values (pnsa_cli/papers/designs.py) are the paper specs' own: each stage of a paper spec, and of its
+    reduced-resolution test copies, is its paper's design."""
+    from pnsa_cli.papers import designs
+
+    for path, stages in ((REPO / "specs/paper/braun2018-pnsa.yaml", designs.BRAUN2018_STAGES), (SPECS / "braun_small.yaml", designs.BRAUN2018_STAGES),
+                         (SMALL_SPEC, ("calibration", "analytic")), (REPO / "specs/paper/schmit2012-arm.yaml", ("codesign", "spool")),
+                         (SPECS / "schmit_small.yaml", ("codesign", "spool"))):
+        spec = store.parse_spec_text(path.read_text())
+        for stage in stages:
+            assert build.paper_design(spec, stage) is None, (path.name, stage, build.paper_design(spec, stage))
+    paper = store.parse_spec_text((REPO / "specs/paper/braun2018-pnsa.yaml").read_text())
+    for field, number in designs.BRAUN2018_ACTUATOR.items():
+        section, part, name = field.split(".")
+        assert paper[section][part][name] == number.value, field
+
+
+def test_paper_values_reproduced_only_on_the_papers_designs(tmp_path):
+    """Regression (issue 22): a design that is not the paper's (here the cam spring changed) showed its stages'
+    rows under "Paper values reproduced", with reproduced/differs verdicts. They are labelled the paper's values
+    beside this design's, with the reason and without a verdict; the paper's design keeps its section."""
+    out = tmp_path / "runs"
+    r = run_main("run", SMALL_SPEC, "--out", out, "-q", "--no-figures", "--set", "actuator.cam.k_c=25000")
+    assert r.code == 0, r.stderr
+    page = (Path(r.out_lines[-1].rsplit(" -> ", 1)[1].strip()) / "report.html").read_text()
+    assert "Paper values reproduced" not in page
+    for stage in ("analytic",):  # (small.yaml calibrates nothing: its calibration has no rows)
+        section = page[page.index(f"id='reproduction-{stage}'"):]
+        section = section[: section.index("</table>")]
+        assert section.startswith(f"id='reproduction-{stage}'>The paper's values beside this design's (not the paper's design)</h3>")
+        assert "actuator.cam.k_c is 25000 N/m, the prototype&#x27;s 21900 N/m (Braun 2018, Fig. 6)" in section
+        head = section[section.index("<thead>"):section.index("</thead>")]
+        assert "<th>verdict</th>" not in head and "<th>tolerance</th>" not in head and "<th>paper</th>" in head
+        assert ">reproduced<" not in section and ">differs<" not in section
+    r = run_main("run", SMALL_SPEC, "--out", out, "-q", "--no-figures")  # the paper's design: the section as before
+    assert r.code == 0, r.stderr
+    page = (Path(r.out_lines[-1].rsplit(" -> ", 1)[1].strip()) / "report.html").read_text()
+    assert page.count("Paper values reproduced</h3>") == 1 and "not the paper's design" not in page
