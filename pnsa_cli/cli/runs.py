@@ -164,7 +164,8 @@ def show(run_ref: Annotated[str, typer.Argument(metavar="RUN")], out: OutOpt = P
         out_console.print(f"  {'overrides':<12} {override_text(man['overrides']) or 'none'}", markup=False, highlight=False)
     sweep = man.get("sweep")
     if isinstance(sweep, dict):
-        out_console.print(f"  {'sweep':<12} point {sweep.get('point')} of {sweep.get('id')}", markup=False, highlight=False)
+        what = "point" if runs.is_point(man) else "the --best design, an ordinary run of point"
+        out_console.print(f"  {'sweep':<12} {what} {sweep.get('point')} of {sweep.get('id')}", markup=False, highlight=False)
     env = man.get("environment", {})
     git = env.get("git") or {}
     out_console.print(f"  {'pnsa':<12} {env.get('pnsa')}  Python {env.get('python')}  {env.get('platform')}", markup=False, highlight=False)

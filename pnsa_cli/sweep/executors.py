@@ -50,6 +50,9 @@ class PointTask:
     registry: str = "pnsa_cli.pipeline.graph:STAGES"
     overrides: tuple[str, ...] = ()  # path=value items that make the point from the spec file (--set, its values)
     sweep_id: str = ""
+    # the run's kind in its manifest: a point ("sweep-point", which `pnsa runs` hides) or, for the design
+    # `--best` picks and runs once more, an ordinary run ("run": listed, and counted by `latest`)
+    kind: str = "sweep-point"
 
 
 @dataclass(frozen=True)
@@ -164,7 +167,7 @@ def _run_point_folder(task: PointTask) -> PointResult:
             spec_source=task.spec_source,
             stages=graph.resolve_registry(task.registry),
             figures=task.figures,
-            kind="sweep-point",
+            kind=task.kind,
             overrides=list(task.overrides),
             sweep={"id": task.sweep_id, "point": task.index} if task.sweep_id else None,
         )

@@ -287,13 +287,14 @@ def current_points(prepared: PreparedSweep, out: Path, sweep_id: str) -> dict[in
     """Point index -> a run of that point of this sweep that stands for it: completed with the current
     stage keys, or failed in the numerics (NumericsError: the same inputs and code fail the same way)
     after the stages before it ran with the current keys. A run stopped by Ctrl-C, a disk error or a
-    lost worker is not reused: that point runs again."""
+    lost worker is not reused: that point runs again. The run of the `--best` design is an ordinary run
+    (kind "run"), yet it names its sweep and point too, and stands for that point."""
     registry = graph.resolve_registry(prepared.definition.registry)
     found: dict[int, Path] = {}
     wanted: dict[int, dict[str, str]] = {}
     for d, man in reversed(runs.all_runs(out)):  # the newest run of a point stands for it
         sweep = man.get("sweep")
-        if not runs.is_point(man) or not isinstance(sweep, dict) or sweep.get("id") != sweep_id:
+        if not isinstance(sweep, dict) or sweep.get("id") != sweep_id:
             continue
         i = sweep.get("point")
         if not isinstance(i, int) or not 0 <= i < len(prepared.data) or i in found:
@@ -552,7 +553,8 @@ def run_sweep(
         try:
             selection = select_best(table, definition.objective, definition.constraints, definition.grid.paths, definition.any_verdict)
             if selection.point is not None and not selection.run_id:
-                selection, table = _run_chosen(prepared, selection, task(selection.point, True, figures), results)
+                chosen = dataclasses.replace(task(selection.point, True, figures), kind="run")  # an ordinary run, not a point
+                selection, table = _run_chosen(prepared, selection, chosen, results)
                 _write_table(sweep_dir, table, units, sid)
             store.write_json(sweep_dir / "selection.json", selection.to_json())
         except SpecError as exc:

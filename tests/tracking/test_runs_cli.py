@@ -214,3 +214,33 @@ def _dead_pid() -> int:
     proc = subprocess.Popen([sys.executable, "-c", "pass"])
     proc.wait()
     return proc.pid  # reaped: no process has this pid now (until the system reuses it)
+
+
+def test_best_run_of_a_sweep_is_an_ordinary_run_listed_and_latest(tmp_path):
+    """Regression (issue 22): the run `pnsa sweep --best` makes of the chosen design was recorded as a sweep point,
+    so `pnsa runs` hid it and `latest` skipped it, though it is an ordinary run (its own folder, report, figures).
+    It is listed and counts for `latest`; the points themselves stay hidden; rerunning the sweep reuses it."""
+    out = tmp_path / "runs"
+    before = _run(out, "--set", "actuator.cam.k_c=20000")  # an earlier ordinary run, that `latest` must no longer be
+    after_second_of(runs.started_at(runs.load_manifest(before)).timestamp())
+    sweep = ("sweep", SMALL_SPEC, "--grid", "actuator.cam.k_c=21000,23000", "--workers", "1", "--out", out, "-q",
+             "--no-sweep-figures", "--registry", REGISTRY, "--best", "analytic.k_total_min=min")
+    r = run_main(*sweep)
+    assert r.code == 0, r.stderr
+    (sweep_dir,) = (out / "sweeps").iterdir()
+    chosen = json.loads((sweep_dir / "selection.json").read_text())["run_id"]
+    assert chosen and (out / chosen / "report.html").is_file()
+    manifest = runs.load_manifest(out / chosen)
+    assert manifest["kind"] == "run" and not runs.is_point(manifest)
+    assert manifest["sweep"]["id"] == sweep_dir.name  # it still says which sweep and point it is the design of
+    listed = run_main("runs", "--out", out, "--wide")
+    assert listed.code == 0, listed.stderr
+    assert chosen in listed.stdout.split() and before.name in listed.stdout.split()
+    assert "sweep points not shown" not in listed.stdout  # the points kept no run folder: nothing is hidden
+    assert runs.resolve("latest", out).name == chosen and runs.resolve("latest~1", out) == before
+    shown = run_main("show", "latest", "--out", out)
+    assert shown.code == 0 and chosen in shown.stdout and "the --best design, an ordinary run of point" in shown.stdout
+    # the same sweep again: reused, the chosen design's run stands for its point, no second run
+    again = run_main(*sweep)
+    assert again.code == 0, again.stderr
+    assert sorted(p.name for p in out.iterdir() if (p / "manifest.json").is_file()) == sorted([before.name, chosen])
