@@ -27,7 +27,8 @@ class Datasheet:
     (min, max) where every setting converged; max_torque [Nm] max |f_a|; max_hold_force [N];
     change_force_at_origin [N] F_m at q = 0 over q_m_grid (C.6, zero); motor_force_at_origin_max [N];
     q_m0_exact / q_m0_analytic [1] (None when absent); k_II1 [Nm/rad] (27); k_total_min [Nm/rad] exact
-    k_a(0, 0); q_eq_max [rad] largest stable equilibrium over the slider grid (unilateral);
+    k_a(0, 0); q_eq_max [rad] largest |q| of a stable equilibrium over the slider grid (of `equilibria_set`: with
+    the joint's stop at q = 0 or without; unilateral when none is given);
     slope_error_positive: max over q_m_grid of |exact k_I(0, q_m) / (23) - 1|; slope_error_negative:
     |exact k_II(0) / (27) - 1|."""
 
@@ -59,9 +60,10 @@ def datasheet(p: LeafParams, c: CamParams, *, q_m_max: float, settings, q_max: f
     """Datasheet of the exact model on q in [-q_max, q_max] and q_m in [0, q_m_max].
 
     model: the composite model to describe (with its imperfection torque and F_e reading); default the
-    plain CompositeModel(p, c). equilibria_set: the unilateral EquilibriumSet of the same model, when
-    the caller has already solved it (the largest stable deflection, and the bifurcation point when it covers the
-    same slider range, are then read from it, not re-solved).
+    plain CompositeModel(p, c). equilibria_set: the EquilibriumSet of the same model as the joint has it (with a
+    stop at q = 0 or without), when the caller has already solved it (the largest stable deflection, and the
+    bifurcation point when it covers the same slider range, are then read from it, not re-solved); without it,
+    the equilibria of a unilateral joint are solved here.
     """
     model = CompositeModel(p, c) if model is None else model
     g = np.linspace(0.0, q_m_max, n_qm)

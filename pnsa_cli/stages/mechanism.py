@@ -47,14 +47,14 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
         p, c, q_m_max=m.q_m_max, settings=tuple(m.datasheet_settings), q_max=m.q_max, n_q=m.q_points, n_qm=m.q_m_points,
         progress=progress("datasheet"),
         model=model,
-        equilibria_set=eq if m.unilateral else None,  # the same equilibria, not solved a second time
+        equilibria_set=eq,  # the same equilibria (with the joint's stop or without), not solved a second time
     )
     tables = {
         "curves": _mechanism_curves(family, p, c),
         "cam": _cam_table(cam_state(q, c)),
         "stiffness": _mechanism_stiffness(g, k_exact, k_neg_exact, p, c),
         "equilibria": _equilibria_table(eq, sweep, m.unilateral),
-        "datasheet": _datasheet_table(sheet),
+        "datasheet": _datasheet_table(sheet, m.unilateral),
         "datasheet_curves": _datasheet_curves(sheet),
     }
     metrics = _mechanism_metrics(family, eq, sweep, sheet, p, c, k_exact)
@@ -263,7 +263,10 @@ def _ranges(grid: np.ndarray, mask: np.ndarray) -> str:
     return ", ".join(parts)
 
 
-def _datasheet_table(s) -> Table:
+def _datasheet_table(s, unilateral: bool) -> Table:
+    # the largest stable deflection is the joint's: on q >= 0 against its stop, or on either side without one
+    deflection = ("largest stable equilibrium deflection (unilateral joint)" if unilateral
+                  else "largest stable equilibrium deflection |q| (no joint stop: either side)")
     rows = [
         ("stiffness at the origin, min", s.k_origin_min, "Nm/rad"),
         ("stiffness at the origin, max", s.k_origin_max, "Nm/rad"),
@@ -275,7 +278,7 @@ def _datasheet_table(s) -> Table:
         ("motor force to change stiffness at the origin, max", s.motor_force_at_origin_max, "N"),
         ("bifurcation point q_m0 (exact)", np.nan if s.q_m0_exact is None else s.q_m0_exact, "1"),
         ("bifurcation point q_m0 (analytic, C.3)", np.nan if s.q_m0_analytic is None else s.q_m0_analytic, "1"),
-        ("largest stable equilibrium deflection (unilateral joint)", s.q_eq_max, "rad"),
+        (deflection, s.q_eq_max, "rad"),
     ]
     frame = pd.DataFrame(rows, columns=["quantity", "value", "unit"])
     frame["available"] = np.isfinite(frame["value"])

@@ -330,3 +330,24 @@ def test_an_unconverged_comparison_design_warns_and_the_codesign_fails():
         for ok in (True, False)
     }  # fmt: skip
     assert status == {True: "warn", False: "fail"}
+
+
+@pytest.mark.parametrize("unilateral", [True, False])
+def test_datasheet_says_unilateral_only_for_a_unilateral_joint(unilateral):
+    """Regression (issue 22): the datasheet said "(unilateral joint)" with `mechanism.unilateral: false`, and its
+    value was a unilateral joint's, computed apart from the stage's own equilibria. The row names the joint the spec
+    has, and its value is the largest |q| of a stable static equilibrium in the equilibria table (either side
+    without a stop, q >= 0 with one), the same as the metric q_eq_max."""
+    out = stage_outputs(_data("braun_small.yaml"), {**PAPER_FIT, "mechanism.unilateral": unilateral, "stages": ["mechanism"]})
+    mech = out["mechanism"]
+    sheet = mech.tables["datasheet"].frame
+    (row,) = sheet[sheet.quantity.str.startswith("largest stable equilibrium deflection")].itertuples()
+    if unilateral:
+        assert row.quantity == "largest stable equilibrium deflection (unilateral joint)"
+    else:
+        assert row.quantity == "largest stable equilibrium deflection |q| (no joint stop: either side)"
+        assert "unilateral" not in " ".join(sheet.quantity)
+    eq = mech.tables["equilibria"].frame
+    static = eq[(eq.sweep == "static") & eq.stable & ~eq.beyond_range]
+    assert (static.q_eq >= 0).all() if unilateral else (static.q_eq < 0).any()  # without a stop, both sides are solved
+    assert row.value == float(static.q_eq.abs().max()) == mech.metric("q_eq_max")
