@@ -223,7 +223,14 @@ def compare_designs(
     lam = np.broadcast_to(np.asarray(lam_nonlinear, float), (robot.n,)).copy()
     costs = {d: TrajectoryCost(robot, grid, spring_options(d, q_min, q_max, n_spring, lam, sprung)) for d in DESIGNS}
     ranges = {d: (q_min, q_max) for d in DESIGNS}
-    ms = multistart(costs, par, X0, ranges, maxiter=maxiter, ftol=ftol, progress=progress, v_max=v_max, method=method)
+    # The no-spring design's cost does not involve the springs: so that its optimum does not depend on which joints
+    # carry them (nor on their ranges, N or lambda), it starts only from the initial trajectory. Started from the
+    # sprung designs' optima too, it reached the same optimum to rounding (final costs within 1e-13 relative on the
+    # paper arm), and kept whichever start rounding favoured: its torques moved by up to 3e-7 relative with
+    # robot.springs (issue 22). The sprung designs still start from each other's optima and the no-spring one's.
+    seeds = {d: () if d == "none" else tuple(o for o in DESIGNS if o != d) for d in DESIGNS}
+    ms = multistart(costs, par, X0, ranges, maxiter=maxiter, ftol=ftol, progress=progress, v_max=v_max, method=method,
+                    seeds=seeds)
     rows, results = [], []
     for d in DESIGNS:
         rows.append(("initial", d))

@@ -6,12 +6,12 @@ every interval (q(t) in range and |qd(t)| <= v_max for all t); scipy's SLSQP
 (the paper used Matlab's SQP) minimises C*(X(z)) with the exact envelope-theorem gradient
 E^T dC*/dX (cost.TrajectoryCost) or, for comparison, scipy's finite differences.
 C*(X) is not convex, so ``multistart`` restarts every design from the initial trajectory and from the
-other designs' optima and keeps the best, reporting the spread of the final costs.
+other designs' optima (those the caller lets seed it) and keeps the best, reporting the spread of the final costs.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -247,17 +247,21 @@ def multistart(
     progress: Callable[[int, int], None] | None = None,
     v_max: np.ndarray | None = None,
     method: str | None = None,
+    seeds: Mapping[str, Sequence[str]] | None = None,
 ) -> dict[str, MultiStartResult]:
     """Optimise every design from the initial trajectory, then again from each other design's optimum.
 
     costs: design name -> TrajectoryCost; ranges: design name -> (q_lower, q_upper) [rad] for its trajectory.
     v_max: velocity limits (n,) [rad/s] of every design's trajectory, or None.
+    seeds: design name -> the designs whose optima (from the initial trajectory) it starts from too, in order;
+    default every other design. A design given none here depends on nothing but its own cost and X_init.
     A start that lies outside a design's range (or speed limits) is skipped for that design; method as in
     optimize_trajectory. A later start of a design is abandoned once it cannot reach the best cost of that
     design's starts so far (Newton path, sqp.hopeless): it could not be the best.  Returns name -> MultiStartResult.
     """
     names = list(costs)
-    total = len(names) * len(names)
+    seeded = {nm: [o for o in names if o != nm] if seeds is None else [o for o in seeds.get(nm, ()) if o != nm] for nm in names}
+    total = len(names) + sum(len(v) for v in seeded.values())
     done = [0]
 
     def tick():
@@ -276,9 +280,7 @@ def multistart(
         runs = [first[nm]]
         labels = ["initial"]
         lo, hi = ranges[nm]
-        for other in names:
-            if other == nm:
-                continue
+        for other in seeded[nm]:
             Xs = first[other].X
             q = first[other].result.q
             too_fast = v_max is not None and np.any(np.abs(first[other].result.qd) > np.asarray(v_max) + 1e-9)

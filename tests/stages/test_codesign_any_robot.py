@@ -95,3 +95,36 @@ def test_a_seven_joint_arm_with_springs_on_two_joints():
     assert check(out, "codesign", "effort_limit").status == "pass"  # the Panda's 87 / 12 N m are far above this slow motion
     cost = {m.name: m.value for m in cd.metrics}
     assert cost["cost_nonlinear_optimal"] <= cost["cost_none_optimal"] + 1e-9
+
+
+def test_no_spring_design_does_not_depend_on_which_joints_carry_springs():
+    """Regression (issue 22): runs of the paper arm that differed only in robot.springs gave no-spring metrics
+    that differed by up to 3e-7 relative (mean |u1|, 4e-5 %). The multi-start also started the no-spring design
+    from the sprung designs' optima: every start reached the same optimum to rounding, and whichever rounding
+    favoured won. It now starts only from the initial trajectory, so every no-spring number is the same, bit for
+    bit: metrics, Table 2 rows, trajectory, nodes and path. tests/specs/schmit_small.yaml, codesign only (no
+    lambda sweep beyond lambda_nonlinear, no Fig. 7: they do not touch the no-spring design)."""
+    import yaml
+    from pandas.testing import assert_frame_equal
+
+    from tests.conftest import SPECS
+
+    data = yaml.safe_load((SPECS / "schmit_small.yaml").read_text())
+    runs = {}
+    for springs in ("all", ["yaw", "shoulder"]):
+        changes = {"stages": ["codesign"], "robot.springs": springs, "codesign.stiffness_constraint": None,
+                   "codesign.lambda_sweep": [0.2]}  # fmt: skip
+        runs[str(springs)] = stage_outputs(yaml.safe_load(yaml.safe_dump(data)), changes)["codesign"]
+    every, two = runs.values()
+    none = lambda name: "_none" in name  # noqa: E731 - cost_none_*, mean_abs_u*_none_*, peak_speed_none, multistart_*_none, ...
+    got = [{m.name: m.value for m in out.metrics if none(m.name)} for out in (every, two)]
+    assert len(got[0]) >= 12 and got[0] == got[1]  # ==: bit for bit
+    assert every.tables["limits"].frame.sprung.tolist() == [True, True, True]  # the runs did differ in their springs
+    assert two.tables["limits"].frame.sprung.tolist() == [True, True, False]
+    for table in ("table2", "trajectory", "nodes", "path"):
+        a, b = (out.tables[table].frame for out in (every, two))
+        a, b = (f[f.design == "none"].reset_index(drop=True) for f in (a, b))
+        assert len(a)
+        assert_frame_equal(a, b, check_exact=True)
+    sprung = [next(m.value for m in out.metrics if m.name == "cost_nonlinear_optimal") for out in (every, two)]
+    assert sprung[0] != sprung[1]  # while the sprung designs do change with the springs

@@ -141,7 +141,10 @@ def test_compare_designs_orders_as_table2(setup, record_property):
             for (t, d), m in zip(res.rows, res.mean_abs_u, strict=False)
         },
     )
-    assert calls[-1] == (9, 9)
+    # every design from the initial trajectory (3), then the linear and nonlinear each from the two others' optima
+    # (4); the no-spring design from no other optimum, so that the springs cannot move it (issue 22)
+    assert calls[-1] == (7, 7)
+    assert res.get("optimal", "none").start_names == ("initial",)
     r = res.get("optimal", "nonlinear")
     # the comparison's own cost object reproduces the reported objective at the optimum
     from pnsa_cli.trajectory.designs import design_cost
