@@ -44,6 +44,26 @@ class WaypointIK:
     orientation_error: np.ndarray | None
 
 
+def closed_form_rule(elbow: str = "up", unwrap_yaw: bool = False) -> str:
+    """How the closed form picks its branch, in one clause for a report's notes."""
+    yaw = "unwrapped to within pi of the previous waypoint's" if unwrap_yaw else "principal value in (-pi, pi]"
+    return f"closed form (pnsa_cli.robot.ik): shoulder front, yaw = atan2(y, x) {yaw}, elbow {elbow}"
+
+
+def numeric_rule(first: str | None) -> str:
+    """How the numeric IK picks one solution among many, in one clause for a report's notes.
+
+    first -- what the first waypoint's solution is nearest to (its reference, e.g. "the zero configuration"),
+             or None where the first waypoint is not solved here (given in joint space): no clause for it
+    """
+    text = (
+        "numeric IK (damped least squares within the joint limits, from a reference and "
+        f"{ROBOT_NIK_RESTARTS} seeded restarts): each waypoint takes the solution nearest to the previous "
+        "waypoint's joint values (Euclidean in joint coordinates)"
+    )
+    return text + (f", the first the one nearest to {first}" if first else "")
+
+
 def waypoint_ik(
     robot: Robot,
     targets: Sequence[IKTarget] | np.ndarray,
@@ -90,17 +110,11 @@ def waypoint_ik(
     pts = np.array([t.position for t in tlist])
     if use_closed:
         q = inverse_kinematics(robot, pts, elbow=elbow, unwrap_yaw=unwrap_yaw, names=[t.name for t in tlist])
-        yaw = "unwrapped to within pi of the previous waypoint's" if unwrap_yaw else "principal value in (-pi, pi]"
-        rule = f"closed form (pnsa_cli.robot.ik): shoulder front, yaw = atan2(y, x) {yaw}, elbow {elbow}"
+        rule = closed_form_rule(elbow, unwrap_yaw)
         method_used = "closed_form"
     else:
         q = np.stack([s.q for s in solve_waypoint_sequence(robot, tlist, q_init=q_init)])
-        start = "the given initial guess" if q_init is not None else "the zero configuration (clipped into the limits)"
-        rule = (
-            "numeric IK (damped least squares within the joint limits): each waypoint takes the solution nearest "
-            f"to the previous waypoint's (Euclidean in joint coordinates), the first the one nearest to {start}, "
-            f"among the attempts from that reference and {ROBOT_NIK_RESTARTS} seeded restarts"
-        )
+        rule = numeric_rule("the given q_init" if q_init is not None else "the zero configuration (clipped into the limits)")
         method_used = "numeric"
     p, R = robot.frame_pose(q)
     pos_err = np.linalg.norm(p - pts, axis=1)

@@ -160,7 +160,7 @@ def _waypoint_joints(spec: Spec, robot: Any) -> tuple[np.ndarray, list[str], lis
     solution could differ, and a periodic task (p5 = p1 in Table 1) needs the same joints at both ends.
     """
     from pnsa_cli.robot.numeric_ik import pose_target, position_target
-    from pnsa_cli.robot.task_ik import waypoint_ik
+    from pnsa_cli.robot.task_ik import numeric_rule, waypoint_ik
 
     task = spec.task
     problems: list[tuple[str, str]] = []
@@ -168,7 +168,10 @@ def _waypoint_joints(spec: Spec, robot: Any) -> tuple[np.ndarray, list[str], lis
     if task.initial_guess is not None:
         q_prev, more = per_joint(task.initial_guess, robot, "task.initial_guess", None)
         problems += more
-    rows, rules, solved = [], [], {}
+    rows, solved = [], {}
+    # one sentence per rule that placed a waypoint, in the order the rules first apply; the numeric IK's says
+    # what its first waypoint started from (the rule a call of waypoint_ik reports sees one waypoint only)
+    rules: dict[str, str] = {}
     lo, hi = np.asarray(robot.q_lower, float), np.asarray(robot.q_upper, float)
     for i, w in enumerate(task.waypoints):
         path = f"task.waypoints.{i}"
@@ -181,7 +184,7 @@ def _waypoint_joints(spec: Spec, robot: Any) -> tuple[np.ndarray, list[str], lis
                        if not lo[j] - 1e-12 <= q[j] <= hi[j] + 1e-12]  # fmt: skip
                 if out:
                     problems.append((f"{path}.joints", f"beyond the URDF joint limits: {'; '.join(out)}"))
-                rules.append("joint-space waypoints as given")
+                rules.setdefault("joints", "joint-space waypoints as given")
         else:
             field = f"{path}.position" if w.position is not None else f"{path}.pose"
             same = repr(w.position if w.position is not None else w.pose.model_dump())
@@ -189,6 +192,7 @@ def _waypoint_joints(spec: Spec, robot: Any) -> tuple[np.ndarray, list[str], lis
                 q = solved[same]
                 rows.append(q)
                 q_prev = q
+                rules.setdefault("repeat", "a waypoint whose target repeats an earlier one's takes that waypoint's joint values")
                 continue
             try:
                 target = (position_target(w.position, w.name) if w.position is not None
@@ -196,13 +200,21 @@ def _waypoint_joints(spec: Spec, robot: Any) -> tuple[np.ndarray, list[str], lis
                 res = waypoint_ik(robot, [target], method=spec.robot.ik, elbow=task.elbow, q_init=q_prev)
                 q = res.q[0]
                 solved[same] = q
-                rules.append(res.rule)
+                if res.method == "numeric":
+                    first = None  # the first waypoint is given in joint space: every IK start is a previous waypoint
+                    if i == 0:
+                        first = ("task.initial_guess" if task.initial_guess is not None
+                                 else "the zero configuration clipped into the limits (task.initial_guess is not given)")
+                    rules.setdefault("numeric", numeric_rule(first))
+                else:
+                    unused = "; task.initial_guess is not used (the closed form needs no start)" if task.initial_guess is not None else ""
+                    rules.setdefault("closed_form", res.rule + unused)
             except (NumericsError, ValueError) as exc:
                 problems.append((field, str(exc)))
         rows.append(q if q is not None else np.full(robot.n, np.nan))
         if q is not None:
             q_prev = q
-    return np.array(rows).reshape(len(task.waypoints), robot.n), rules, problems
+    return np.array(rows).reshape(len(task.waypoints), robot.n), list(rules.values()), problems
 
 
 def stop_windows(spec: Spec, q_bar) -> list:

@@ -128,3 +128,41 @@ def test_no_spring_design_does_not_depend_on_which_joints_carry_springs():
         assert_frame_equal(a, b, check_exact=True)
     sprung = [next(m.value for m in out.metrics if m.name == "cost_nonlinear_optimal") for out in (every, two)]
     assert sprung[0] != sprung[1]  # while the sprung designs do change with the springs
+
+
+def _ik_note(path, *overrides: str) -> str:
+    from pnsa_cli.pipeline.load import load_spec
+    from pnsa_cli.stages.codesign import robot_setup
+
+    setup, problems = robot_setup(load_spec(path, list(overrides)))
+    assert not problems, problems
+    return setup.ik_rule
+
+
+def test_ik_note_is_one_true_sentence_per_rule():
+    """Regression (issue 22): the waypoints' IK note repeated the numeric IK's sentence and contradicted itself about
+    its start ("the first the one nearest to the zero configuration ...; ... the first the one nearest to the given
+    initial guess"): each waypoint was solved alone from the previous one's joints, which the rule called "the given
+    initial guess". Now one sentence per rule, saying what the first waypoint started from, or nothing where the
+    first waypoint is given in joint space."""
+    ur5e = REPO / "specs" / "examples" / "ur5e-pick-place.yaml"  # numeric IK, pose waypoints, task.initial_guess given
+    note = _ik_note(ur5e, "task.initial_guess=null")
+    assert note.count("numeric IK") == 1 and note.count("the first the one nearest to") == 1
+    assert "the first the one nearest to the zero configuration clipped into the limits (task.initial_guess is not given)" in note
+    note = _ik_note(ur5e)
+    assert note.count("numeric IK") == 1 and "the first the one nearest to task.initial_guess" in note
+    assert "zero configuration" not in note
+    assert "repeats an earlier one's" in note  # home-again is home's pose: it takes home's joint values
+    # the first waypoint given in joint space: every IK start is the previous waypoint's joints, none the guess
+    import yaml
+
+    waypoints = yaml.safe_load(ur5e.read_text())["task"]["waypoints"]
+    for k in (0, 3):
+        waypoints[k] = {"name": waypoints[k]["name"], "t": waypoints[k]["t"], "joints": [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]}
+    note = _ik_note(ur5e, "task.waypoints=" + yaml.safe_dump(waypoints, default_flow_style=True).strip())
+    assert note.startswith("joint-space waypoints as given; numeric IK") and note.count("numeric IK") == 1
+    assert "the first the one nearest" not in note and "initial_guess" not in note
+    # the closed form (the paper arm) needs no start: a given guess is said to be unused
+    arm = REPO / "tests" / "specs" / "schmit_small.yaml"
+    assert _ik_note(arm).startswith("closed form") and "initial_guess" not in _ik_note(arm)
+    assert "task.initial_guess is not used (the closed form needs no start)" in _ik_note(arm, "task.initial_guess=[0.0, 0.3, -0.6]")
