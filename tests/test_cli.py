@@ -79,6 +79,29 @@ def test_run_with_a_bad_spec_writes_nothing(tmp_path):
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    ("overrides", "expected"),
+    [
+        (["actuator.cam.k_c.x=1", "analytic.q_points=many"],  # a path inside a value, and a bad value
+         ["actuator.cam.k_c.x: cannot set inside 'k_c', which is not a section", "analytic.q_points: must be an integer (got 'many')"]),
+        (["analytic.q_points", "actuator.cam.kc=3"],  # no '=', and an unknown field
+         ["--set: expected path=value, got 'analytic.q_points'", "actuator.cam.kc: unknown field (did you mean 'k_c'?)"]),
+        (["actuator.cam.k_c=soft", "analytic.q_points=many"],  # two bad values (reported together already)
+         ["actuator.cam.k_c: must be a number N/m (got 'soft')", "analytic.q_points: must be an integer (got 'many')"]),
+    ],
+    ids=["inside-a-value-and-a-bad-value", "no-equals-and-unknown-field", "two-bad-values"],
+)
+@pytest.mark.parametrize("command", ["run", "validate"])
+def test_every_bad_set_override_is_reported_one_line_each(tmp_path, command, overrides, expected):
+    """Regression (issue 22): with two bad --set items, one that cannot be applied (a path inside a value, no '=')
+    hid the other's problem: only the first was reported. Both are, one line each, exit 2, nothing run."""
+    out = tmp_path / "runs"
+    sets = [arg for item in overrides for arg in ("--set", item)]
+    r = run_main(command, SMALL_SPEC, *sets, *(("--out", out) if command == "run" else ()))
+    assert (r.code, r.err_lines) == (2, expected), r.stderr
+    assert "Traceback" not in r.stderr and not out.exists()
+
+
 def test_run_into_an_unusable_folder_is_one_line_exit_1(tmp_path):
     blocker = tmp_path / "a-file"
     blocker.write_text("not a folder")

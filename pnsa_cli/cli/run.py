@@ -54,12 +54,13 @@ def run(
     """Run a spec: every stage it asks for, cached, into a new run folder."""
     from pnsa_cli.pipeline.load import load_spec_data, validate
 
-    data = load_spec_data(spec, set_)  # a bad file is reported before the stages are loaded
+    earlier: list[tuple[str, str]] = []  # --set items that cannot be applied: reported with the others' problems
+    data = load_spec_data(spec, set_, problems=earlier)  # a bad file is reported before the stages are loaded
     from pnsa_cli.pipeline import graph
     from pnsa_cli.pipeline.runner import run_spec
 
     stages = graph.registry_option(registry)
-    parsed = validate(data, stages)
+    parsed = validate(data, stages, earlier)
     for line in graph.warnings(parsed, set_ or [], stages):
         err_console.print(line, markup=False, highlight=False)
     summary = run_spec(

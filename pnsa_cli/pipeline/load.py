@@ -26,10 +26,21 @@ if TYPE_CHECKING:
 # been read: a spec that fails to read or parse as YAML is reported at once, without that import.
 
 
-def read_spec_data(path: Path, overrides: list[str] | None = None) -> dict[str, Any]:
-    """The spec file's plain data with the `--set path=value` overrides applied."""
+def read_spec_data(path: Path, overrides: list[str] | None = None, problems: list[tuple[str, str]] | None = None) -> dict[str, Any]:
+    """The spec file's plain data with the `--set path=value` overrides applied.
+
+    problems -- where given, an override that cannot be applied (no `=`, a path inside a value) is added
+                there instead of raised, and the others still apply: `validate(data, earlier=problems)` then
+                reports it together with every problem of the rest, one line each
+    """
     data = store.read_spec_file(path)
-    return spec_mod.apply_overrides(data, overrides) if overrides else data
+    if not overrides:
+        return data
+    if problems is None:
+        return spec_mod.apply_overrides(data, overrides)
+    data, found = spec_mod.apply_overrides_partly(data, overrides)
+    problems.extend(found)
+    return data
 
 
 def point_data(data: dict[str, Any], base_dir: Path, point: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -39,9 +50,10 @@ def point_data(data: dict[str, Any], base_dir: Path, point: dict[str, Any] | Non
     return store.attach_referenced_files(data, base_dir)
 
 
-def load_spec_data(path: Path, overrides: list[str] | None = None, point: dict[str, Any] | None = None) -> dict[str, Any]:
+def load_spec_data(path: Path, overrides: list[str] | None = None, point: dict[str, Any] | None = None,
+                   problems: list[tuple[str, str]] | None = None) -> dict[str, Any]:
     """read_spec_data then point_data: what `pnsa run` and `pnsa validate` hand to `validate`."""
-    return point_data(read_spec_data(path, overrides), path.parent, point)
+    return point_data(read_spec_data(path, overrides, problems), path.parent, point)
 
 
 def section_problems(data: Any, registry: Registry | None = None) -> list[tuple[str, str]]:
@@ -95,12 +107,15 @@ def _wanted_by(name: str, direct: set[str], registry: Registry) -> str:
     return ""
 
 
-def validate(data: Any, registry: Registry | None = None) -> Spec:
-    """The validated Spec, or SpecError with every problem (field paths, one line each)."""
+def validate(data: Any, registry: Registry | None = None, earlier: list[tuple[str, str]] | tuple = ()) -> Spec:
+    """The validated Spec, or SpecError with every problem (field paths, one line each).
+
+    earlier -- problems found before (overrides that could not be applied), reported first with the rest
+    """
     from pnsa_cli.pipeline import graph
 
     registry = graph.STAGES if registry is None else registry
-    problems = section_problems(data, registry)
+    problems = [*earlier, *section_problems(data, registry)]
     spec, found = spec_mod.parse_model(data)
     problems += found
     if spec is not None and not problems_block_checks(problems):
@@ -119,4 +134,6 @@ def problems_block_checks(problems: list[tuple[str, str]]) -> bool:
 
 def load_spec(path: Path, overrides: list[str] | None = None, registry: Registry | None = None) -> Spec:
     """The validated Spec of a spec file (with `--set` overrides): `pnsa run` and `pnsa validate`."""
-    return validate(load_spec_data(path, overrides), registry)
+    earlier: list[tuple[str, str]] = []
+    data = load_spec_data(path, overrides, problems=earlier)
+    return validate(data, registry, earlier)

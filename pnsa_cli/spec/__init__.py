@@ -52,7 +52,7 @@ from pnsa_cli.spec.models import (
     count,
     quantity,
 )
-from pnsa_cli.spec.overrides import apply_overrides, json_schema, resolved_dict, section_values, set_value
+from pnsa_cli.spec.overrides import apply_overrides, apply_overrides_partly, json_schema, resolved_dict, section_values, set_value
 
 
 def note_problems(data: dict[str, Any]) -> list[tuple[str, str]]:
@@ -185,6 +185,7 @@ __all__ = [
     "Codesign", "Dynamics", "Emulation", "EmulationTransmission", "ExtensionSpring", "JointMotor", "LeafSpring", "Limits", "Mechanism",
     "MinimalModel", "Pose", "RobotModel", "SeaGrid",
     "Section", "SliderMotion", "Spec", "Spool", "SpoolJoint", "Stance", "Step", "StiffnessConstraint", "Swing", "Task",
-    "Unknown", "Waypoint", "apply_overrides", "count", "json_schema", "lever_problems", "lookup_field", "note_problems", "parse", "parse_model",
+    "Unknown", "Waypoint", "apply_overrides", "apply_overrides_partly", "count", "json_schema", "lever_problems", "lookup_field",
+    "note_problems", "parse", "parse_model",
     "quantity", "relations", "resolved_dict", "section_values", "set_value", "unique", "window_edges_off_grid",
 ]  # fmt: skip

@@ -36,6 +36,18 @@ def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str,
 
     Every bad override is reported at once, one line each.
     """
+    out, problems = apply_overrides_partly(data, overrides)
+    if problems:
+        raise SpecError(problems)
+    return out
+
+
+def apply_overrides_partly(data: dict[str, Any], overrides: Sequence[str]) -> tuple[dict[str, Any], list[tuple[str, str]]]:
+    """(a copy of data with every override that can be applied, a problem for each that cannot).
+
+    So that a caller reports the overrides that cannot be applied together with what validation finds in
+    the others' values, instead of only the first kind.
+    """
     out = data
     problems: list[tuple[str, str]] = []
     for item in overrides:
@@ -55,9 +67,7 @@ def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str,
             out = set_value(out, path, value)
         except SpecError as exc:
             problems += exc.problems
-    if problems:
-        raise SpecError(problems)
-    return copy.deepcopy(out) if out is data else out
+    return (copy.deepcopy(out) if out is data else out), problems
 
 
 def json_schema(stage_names: Sequence[str] = ()) -> dict[str, Any]:
