@@ -27,12 +27,27 @@ from pnsa_cli.tracking import store
 _NOT_SECTIONS = ("name", "description", "stages", "notes", "limits")
 
 
+def is_file_content(path: str, value: Any) -> bool:
+    """Whether a spec field carries a file's contents (robot.urdf_xml, read when the spec is loaded)."""
+    return path.endswith("urdf_xml") and isinstance(value, str)
+
+
+def file_summary(text: str) -> str:
+    """A file's contents for display: its length and the first 12 hex digits of its sha256."""
+    return f"<{len(text)} characters, sha256 {hashlib.sha256(text.encode()).hexdigest()[:12]}>"
+
+
 def summarise_files(flat: dict[str, Any]) -> dict[str, Any]:
     """Replace file contents carried in a spec (robot.urdf_xml) by their length and hash, for display."""
-    return {
-        k: (f"<{len(v)} characters, sha256 {hashlib.sha256(v.encode()).hexdigest()[:12]}>" if k.endswith("urdf_xml") and isinstance(v, str) else v)
-        for k, v in flat.items()
-    }
+    return {k: (file_summary(v) if is_file_content(k, v) else v) for k, v in flat.items()}
+
+
+def shown_value(value: Any) -> str:
+    """A spec value as the diff shows it: its repr, with a text's white space normalised first. A folded YAML
+    block (`description: >`) ends with a newline, which the repr would show as a literal `\\n`."""
+    if isinstance(value, str):
+        return repr(" ".join(value.split()))
+    return repr(value)
 
 
 def flatten(data: Any, prefix: str = "") -> dict[str, Any]:
@@ -216,17 +231,15 @@ def diff_runs(run_a: Path, run_b: Path, rtol: float = 1e-9, atol: float = 0.0) -
     flat_a, flat_b = summarise_files(flatten(spec_a)), summarise_files(flatten(spec_b))
     common = set(design.common_sections) | set(_NOT_SECTIONS)
     absent = "<absent>"
-    rows = [
-        {
-            "path": k,
-            "unit": spec_unit(k),
-            "a": repr(flat_a.get(k, absent)) if k in flat_a else absent,
-            "b": repr(flat_b.get(k, absent)) if k in flat_b else absent,
-            "section_in_both": k.split(".", 1)[0] in common,
-        }
-        for k in sorted(set(flat_a) | set(flat_b), key=lambda p: (p.split(".", 1)[0] not in common, p))
-        if flat_a.get(k, absent) != flat_b.get(k, absent)
-    ]
+    rows = []
+    for k in sorted(set(flat_a) | set(flat_b), key=lambda p: (p.split(".", 1)[0] not in common, p)):
+        if flat_a.get(k, absent) == flat_b.get(k, absent):
+            continue
+        a = shown_value(flat_a[k]) if k in flat_a else absent
+        b = shown_value(flat_b[k]) if k in flat_b else absent
+        if a == b:  # texts that differ in white space only: show exactly how
+            a, b = repr(flat_a[k]), repr(flat_b[k])
+        rows.append({"path": k, "unit": spec_unit(k), "a": a, "b": b, "section_in_both": k.split(".", 1)[0] in common})
     spec = pd.DataFrame(rows, columns=["path", "unit", "a", "b", "section_in_both"])
     return RunDiff(design, metric_rows(run_a, run_b, rtol, atol), spec, _stages(run_a), _stages(run_b))
 
