@@ -64,30 +64,35 @@ def test_a_bend_radius_over_the_tightest_wrap_fails_and_says_where(cable_only):
 
 @pytest.mark.slow  # build123d: ~4 s to import, ~15 s for the arm's six spools and three pairs
 def test_the_paper_arm_parts_are_solids_that_match_the_synthesis(tmp_path):
-    """Through the CLI: STEP and STL of every spool, the pair assemblies, the section and watertightness checks,
-    a wall check that fails on the elbow's anchor pocket at 1 mm (a print's three perimeters) and passes at 0.3 mm,
-    the preview figures, and a verdict that is its tables'."""
+    """Through the CLI: STEP and STL of every spool, the pair assemblies, the section and watertightness checks, a
+    wall check that fails on the elbow's anchor pocket at 1 mm (a print's three perimeters, the spools' thinnest
+    wall is 0.45 mm there), the preview figure of a joint's parts, and a verdict that is its tables'."""
+    from pnsa_cli.report.figures import spool as spool_figures
+    from pnsa_cli.tracking import store
+
     spec = tmp_path / "arm.yaml"
-    data = _arm(part=PART, limits={"min_wall": 0.0003})
+    data = _arm(part=PART, limits={"min_wall": 0.001})
     data["robot"]["urdf"] = str(REPO / "specs" / "robots" / "schmit2012-arm.urdf")
     spec.write_text(yaml.safe_dump(data))
-    r = run_main("run", spec, "--out", tmp_path / "runs", "-q")
+    r = run_main("run", spec, "--out", tmp_path / "runs", "-q", "--no-figures")
     assert r.code == 0, r.stderr
     run = Path(r.out_lines[-1].rsplit(" -> ", 1)[1].strip())
     folder = run / "spool"
     for joint in ("yaw", "shoulder", "elbow"):
         for name in ("variable.step", "variable.stl", "constant.step", "constant.stl", "pair.step", "pair.stl"):
             assert (folder / f"{joint}_{name}").stat().st_size > 10_000, (joint, name)
-        assert (folder / "figures" / f"parts_{joint}.png").is_file()
     checks = pd.read_parquet(folder / "checks.parquet").set_index("check")
     assert checks.loc["part_section", "status"] == "pass" and checks.loc["part_section", "value"] < 5e-6  # measured 1.6e-6 m
-    assert checks.loc["stl_watertight", "status"] == "pass" and checks.loc["wall_thickness", "status"] == "pass"
+    assert checks.loc["stl_watertight", "status"] == "pass"
+    wall = checks.loc["wall_thickness"]
+    assert wall.status == "fail" and wall.message.startswith("elbow") and "anchor pocket" in wall.message and 3e-4 < wall.value < 1e-3
     assert rederive(run) == []
-    # the same design judged against a 1 mm wall: the elbow's anchor pocket leaves 0.45 mm
-    tight = stage_outputs(_arm(part=PART, limits={"min_wall": 0.001}))
-    wall = check(tight, "spool", "wall_thickness")
-    assert wall.status == "fail" and wall.message.startswith("elbow") and "anchor pocket" in wall.message
-    assert 0.0003 < wall.value < 0.001
     notes = json.loads((folder / "stage.json").read_text())["notes"]
     assert any(n.startswith("Parts: cable 1.5 mm") for n in notes)
     assert np.isfinite(checks.value).all()
+    # the preview, drawn from the stored STL files as `pnsa report` does
+    out, _ = store.load_stage_folder(folder)
+    figs = spool_figures.draw(out)
+    assert {f"parts_{j}" for j in ("yaw", "shoulder", "elbow")} <= set(figs)
+    axes = figs["parts_elbow"].axes
+    assert len(axes) == 3 and all(len(ax.collections) == 1 for ax in axes) and axes[0].get_xlabel() == "x [mm]"
