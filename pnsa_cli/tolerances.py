@@ -443,3 +443,10 @@ SOLID_MERGE_REL_TOL = 1e-6
 SOLID_SPLINE_TOL = 1e-7
 # Edges per block of the self-intersection test's pairwise arrays (memory bound, not accuracy).
 MANUFACTURE_SEGMENT_BLOCK = 256
+
+# ---------------------------------------------------------------------------------------------- drives (robot/drivetrain.py)
+# A joint slower than this [rad/s or m/s] is at rest: its gearbox holds the load (driving, 1/eta), whatever the sign of
+# the creep a simulated rest has (measured: MuJoCo's pendulum held by a soft PD loop creeps at 1e-7 rad/s; counted
+# back-driven (eta) it moved the holding design's energy per cycle by 2 %). 1e-4 rad/s is 0.006 deg/s, far below any
+# motion a gearbox transmits as motion rather than holds through its stiction
+DRIVE_HOLD_SPEED = 1e-4

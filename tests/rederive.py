@@ -248,6 +248,34 @@ def _dynamics(run_dir: Path, spec: dict, problems: list[str]) -> None:
             problems.append("dynamics.swing_flexion: the swing ran past the map, yet the check reports a flexion as a number")
 
 
+def _validate(run_dir: Path, spec: dict, problems: list[str]) -> None:
+    checks = _checks(run_dir, "validate")
+    if not checks:
+        return
+    summary = _table(run_dir, "validate", "summary")
+    if "nominal_tracking" in checks:
+        worst = float(summary[summary["sample"] == 0].tracking_peak.max())
+        _same(problems, "validate.nominal_tracking", checks["nominal_tracking"], worst)
+    if "saving_retained" in checks:
+        none = summary[summary.design == "none"].set_index("sample")
+        nl = summary[summary.design == "nonlinear"].set_index("sample")
+        kept = (none.simulated_C - nl.simulated_C) / float(none.predicted_C.iloc[0] - nl.predicted_C.iloc[0])
+        kept = kept[kept.index > 0] if len(kept) > 1 else kept  # the perturbed samples
+        c = checks["saving_retained"]
+        _same(problems, "validate.saving_retained", c, float(np.median(kept)))
+        _status(problems, "validate.saving_retained", c, float(np.median(kept)) < c.limit)
+
+
+def _drive(run_dir: Path, spec: dict, problems: list[str]) -> None:
+    checks = _checks(run_dir, "codesign")
+    if "motor_rating" in checks:
+        drive = _table(run_dir, "codesign", "drive")
+        sel = drive[(drive.design == "nonlinear") & (drive.trajectory == "optimal") & drive.rated]
+        worst = float((sel.rms_motor_torque / sel.continuous_torque).max())
+        _same(problems, "codesign.motor_rating", checks["motor_rating"], worst)
+        _status(problems, "codesign.motor_rating", checks["motor_rating"], worst > 1.0)
+
+
 def rederive(run_dir: str | Path) -> list[str]:
     """One line per limit-type check of the run whose verdict or value disagrees with its tables (module docstring)."""
     run_dir = Path(run_dir)
@@ -255,6 +283,6 @@ def rederive(run_dir: str | Path) -> list[str]:
 
     spec = yaml.safe_load((run_dir / "spec.yaml").read_text())  # the resolved spec: every default written out
     problems: list[str] = []
-    for part in (_codesign, _spool, _emulation, _mechanism, _dynamics):
+    for part in (_codesign, _drive, _spool, _emulation, _mechanism, _dynamics, _validate):
         part(run_dir, spec, problems)
     return problems

@@ -25,7 +25,7 @@ from pnsa_cli.errors import SpecError
 from pnsa_cli.pipeline import code
 from pnsa_cli.results import CHECKS_TABLE
 from pnsa_cli.spec import Spec, section_values
-from pnsa_cli.stages import analytic, calibration, codesign, dynamics, emulation, mechanism, spool
+from pnsa_cli.stages import analytic, calibration, codesign, dynamics, emulation, mechanism, spool, validate
 from pnsa_cli.stages.common import Stage
 
 # The registry, in dependency order: a stage comes after every stage it needs.
@@ -37,6 +37,7 @@ STAGES: tuple[Stage, ...] = (
     codesign.STAGE,
     spool.STAGE,
     emulation.STAGE,
+    validate.STAGE,
 )
 
 Registry = Sequence[Stage]

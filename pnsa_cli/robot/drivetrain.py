@@ -47,6 +47,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pnsa_cli.tolerances import DRIVE_HOLD_SPEED
+
 
 @dataclass(frozen=True)
 class Drive:
@@ -208,7 +210,8 @@ def drive_series(drives: Sequence[Drive], qd, qdd, u) -> DriveSeries:
         raise ValueError(f"qd, qdd and u must have the same shape, got {qd.shape}, {qdd.shape}, {u.shape}")
     ratio, eta, kt, R = (_column(drives, k) for k in ("ratio", "efficiency", "torque_constant", "resistance"))
     tau_out = u + _column(drives, "coulomb") * np.sign(qd) + _column(drives, "viscous") * qd
-    driving = tau_out * qd >= 0.0
+    # holding a load at rest draws like driving it; a simulated rest is a speed of rounding noise, not a back-drive
+    driving = (tau_out * qd >= 0.0) | (np.abs(qd) <= DRIVE_HOLD_SPEED)
     tau_g = np.where(driving, tau_out / (ratio * eta), tau_out * eta / ratio)
     tau_m = _column(drives, "rotor_inertia") * ratio * qdd + tau_g
     omega_m = ratio * qd

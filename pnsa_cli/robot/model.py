@@ -269,6 +269,41 @@ class Robot:
         self.effort_max = np.array(model.effortLimit, dtype=float).copy()
         self.ee_frame = ee_frame
         self.ee_frame_id = model.getFrameId(ee_frame)
+        self.torque_scale: np.ndarray | None = None  # see `scaled`
+
+    def with_armature(self, armature) -> Robot:
+        """The same robot with a reflected rotor inertia n^2 J_m (n,) [kg m^2 or kg] on each joint's diagonal of A(q):
+        its inverse dynamics (12) then include n^2 J_m qdd (Pinocchio's armature, as MuJoCo's dof_armature)."""
+        import copy
+
+        out = copy.copy(self)
+        out.model = self.model.copy()
+        out.model.armature = np.broadcast_to(np.asarray(armature, float), (self.n,)).copy()
+        out.data = out.model.createData()
+        return out
+
+    def scaled(self, scale) -> Robot:
+        """The same robot whose generalised forces are reported multiplied per joint by scale (n,) > 0 [1]: what a cost
+        weighting each joint's term of (11) by scale_i^2 sees (the joule objective: scale_i^2 = 2 R_i / (k_t,i n_i)^2).
+        Kinematics are unchanged; u0 (12) and its derivatives are scaled row by row."""
+        import copy
+
+        c = np.broadcast_to(np.asarray(scale, float), (self.n,)).copy()
+        if not np.all(np.isfinite(c) & (c > 0)):
+            raise ValueError(f"torque scale must be finite and > 0 per joint, got {c}")
+        out = copy.copy(self)
+        out.data = self.model.createData()
+        out.torque_scale = c if self.torque_scale is None else c * self.torque_scale
+        return out
+
+    def unscaled(self) -> Robot:
+        """The same robot reporting its generalised forces as they are (undoes `scaled`; the armature stays)."""
+        import copy
+
+        out = copy.copy(self)
+        out.data = self.model.createData()
+        out.torque_scale = None
+        return out
 
     # ------------------------------------------------------------------ loading
     @classmethod
@@ -304,7 +339,7 @@ class Robot:
         for s in range(q.shape[0]):
             # (12)
             u0[s] = rnea(model, data, q[s], qd[s], qdd[s])
-        return u0
+        return u0 if self.torque_scale is None else u0 * self.torque_scale
 
     def inverse_dynamics_derivatives(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, torque: bool = True) -> RneaDerivatives:
         """u0 (12) and its exact partial derivatives w.r.t. q, qd, qdd at each sample (see RneaDerivatives).
@@ -330,6 +365,10 @@ class Robot:
         # Pinocchio fills only the upper triangle of the mass matrix: mirror it
         da = P[:, 2]
         da = np.where(np.triu(np.ones((n, n), dtype=bool)), da, np.transpose(da, (0, 2, 1)))
+        if self.torque_scale is not None:  # row i of every derivative is joint i's torque: scaled like it
+            c = self.torque_scale
+            return RneaDerivatives(u0=None if u0 is None else u0 * c, du0_dq=P[:, 0] * c[:, None], du0_dqd=P[:, 1] * c[:, None],
+                                   du0_dqdd=da * c[:, None])  # fmt: skip
         return RneaDerivatives(u0=u0, du0_dq=P[:, 0], du0_dqd=P[:, 1], du0_dqdd=da)
 
     def torque_regressor(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:

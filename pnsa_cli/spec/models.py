@@ -7,6 +7,7 @@ Schema an editor reads, the error messages and the sweep tables all know it.
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Annotated, Any, Literal, get_args
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
@@ -314,6 +315,26 @@ class Dynamics(Section):
     swing: Swing = Field(default_factory=Swing, description="Swing task (Fig. 8 analogue)")
 
 
+class JointFriction(Section):
+    """Joint friction at the gearbox output, which the drive must overcome: Coulomb and viscous."""
+
+    coulomb: float = quantity("Nm", "Coulomb friction torque at the joint (N for a prismatic joint)", 0.0, ge=0, le=1e4)
+    viscous: float = quantity("N m s/rad", "Viscous friction at the joint (N s/m for a prismatic joint)", 0.0, ge=0, le=1e4)
+
+
+class DriveSpec(Section):
+    """One joint's electric drive: a DC motor behind a gearbox (pnsa_cli/robot/drivetrain.py)."""
+
+    ratio: float = quantity("1", "Gear ratio n: motor rad per joint rad (rad/m for a prismatic joint)", gt=0, le=1e5)
+    torque_constant: float = quantity("Nm/A", "Motor torque constant k_t (= back-EMF constant, V s/rad)", gt=0, le=100)
+    resistance: float = quantity("Ohm", "Winding resistance R (terminal, at the operating temperature)", ge=0, le=1e4)
+    rotor_inertia: float = quantity("kg m^2", "Rotor inertia J_m at the motor shaft (n^2 J_m at the joint)", 0.0, ge=0, le=10)
+    friction: JointFriction = Field(default_factory=JointFriction, description="Joint friction the drive overcomes")
+    efficiency: float = quantity("1", "Gearbox efficiency (its losses oppose the power flow)", 1.0, gt=0, le=1)
+    regenerative: bool = Field(True, description="The supply takes power back while the joint brakes the motor")
+    continuous_torque: float | None = quantity("Nm", "The motor's rated continuous torque at its shaft (data sheet)", None, gt=0, le=1e4)
+
+
 class RobotModel(Section):
     """The robot, from a URDF file (Schmit & Okada 2012, Fig. 2 for the paper's arm)."""
 
@@ -344,6 +365,12 @@ class RobotModel(Section):
         "auto",
         description="Inverse kinematics of Cartesian waypoints: the yaw-pitch-pitch closed form where the arm fits it "
         "(auto), or the numeric damped least squares on Pinocchio for any serial chain",
+    )
+    drives: dict[str, DriveSpec] | None = Field(
+        None,
+        description="Each joint's drive, by URDF joint name, or one entry `all` for every joint (named joints override it): "
+        "the energy in J per cycle, currents and the motor rating of every design, and codesign.objective: joule",
+        max_length=101,
     )
 
     @model_validator(mode="after")
@@ -493,6 +520,12 @@ class Codesign(Section):
     sweep_joint: int = count("Joint of the lambda sweep and of Fig. 5(a), 1-based", 1, ge=1, le=100)
     stiffness_constraint: StiffnessConstraint | None = Field(None, description="Fig. 7: stiffness lower bounds")
     compare_with_table2: bool = Field(False, description="Add Schmit 2012 Table 2 rows to the reproduction (only for the paper's task)")
+    objective: Literal["effort", "joule"] = Field(
+        "effort",
+        description="What the co-design minimises: effort, Schmit & Okada's C (11) = 1/2 int |u|^2 dt; joule, the drives' copper "
+        "loss per cycle sum_i R_i/(k_t,i n_i)^2 int u_i^2 dt with the rotors' reflected inertia n^2 J_m in the dynamics "
+        "(needs robot.drives; each joint's spring problem is (60) weighted, so its closed form holds)",
+    )
 
     @model_validator(mode="after")
     def _ranges(self) -> Codesign:
@@ -664,6 +697,82 @@ class Emulation(Section):
         return self
 
 
+class Perturbations(Section):
+    """How far a built robot may differ from its design: the Monte Carlo ranges of the validate stage."""
+
+    samples: int = count("Monte Carlo samples besides the nominal one", 8, ge=0, le=1000)
+    seed: int = count("Seed of the draws (the same seed, the same samples)", 0, ge=0, le=2**31 - 1)
+    link_mass: float | list[Annotated[float, Field(gt=-0.95, le=10)]] = Field(
+        0.1, description="Relative change of every link's mass and inertia: x draws from [-x, +x], [low, high] from that range "
+        "(a robot known to be heavier: [0.05, 0.15]) [1]", json_schema_extra={"unit": "1"},
+    )  # fmt: skip
+    spring: float | list[Annotated[float, Field(ge=-1, le=10)]] = Field(
+        0.05, description="Relative change of every spring's torque curve (a spring constant off its nominal): x draws from "
+        "[-x, +x], [low, high] from that range [1]", json_schema_extra={"unit": "1"},
+    )  # fmt: skip
+
+    def range_of(self, name: str) -> tuple[float, float]:
+        """(low, high) of link_mass or spring: a number x stands for [-x, x]."""
+        v = getattr(self, name)
+        return (float(v[0]), float(v[1])) if isinstance(v, list) else (-float(v), float(v))
+    damping: list[Annotated[float, Field(ge=0, le=1e4)]] = Field(
+        default_factory=lambda: [0.0, 0.0], description="Range [low, high] of joint viscous damping [N m s/rad]", min_length=2, max_length=2
+    )
+    friction: list[Annotated[float, Field(ge=0, le=1e4)]] = Field(
+        default_factory=lambda: [0.0, 0.0], description="Range [low, high] of joint Coulomb friction [Nm]", min_length=2, max_length=2
+    )
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Perturbations:
+        for name, most in (("link_mass", 0.9), ("spring", 0.9)):
+            v = getattr(self, name)
+            if isinstance(v, list) and len(v) != 2:
+                raise ValueError(f"{name}: needs one number x (for [-x, x]) or [low, high] (got {len(v)} values)")
+            if not isinstance(v, list) and not 0 <= v <= most:
+                raise ValueError(f"{name}: a symmetric range x must lie in [0, {most}] (got {v})")
+        for name in ("link_mass", "spring", "damping", "friction"):
+            lo, hi = self.range_of(name) if name in ("link_mass", "spring") else getattr(self, name)
+            if not lo <= hi:
+                raise ValueError(f"{name}: needs [low, high] with low <= high (got {[lo, hi]})")
+        return self
+
+
+class Validate(Section):
+    """The co-designed robot in MuJoCo (issue 25): feedforward u plus a PD loop tracking the planned motion with the
+    designed springs as passive joint torques, over several cycles, nominal and perturbed."""
+
+    designs: list[Literal["none", "linear", "nonlinear"]] = Field(
+        default_factory=lambda: ["none", "nonlinear"], description="Table 2 designs to simulate (none is the saving's reference)",
+        min_length=1, max_length=3,
+    )  # fmt: skip
+    trajectory: Literal["optimal", "initial"] = Field("optimal", description="Each design on its optimal trajectory, or the initial one")
+    cycles: int = count("Periods simulated; the last is judged", 3, ge=1, le=100)
+    time_step: float | None = quantity(
+        "s", "Simulation and control step, shortened to divide the period (default: the period in about 2000 steps, a whole "
+        "number per trajectory interval, so that no step straddles a node where u jumps)", None, gt=0, le=0.1,
+    )  # fmt: skip
+    bandwidth: float = quantity(
+        "Hz", "PD loop bandwidth: kp_i = A_ii (2 pi f)^2 and kd_i = 2 zeta A_ii 2 pi f with A(q) the mass matrix at the task's "
+        "mean posture (unless kp and kd are given)", 2.0, gt=0, le=1e3,
+    )  # fmt: skip
+    damping_ratio: float = quantity("1", "zeta of the PD loop", 1.0, gt=0, le=10)
+    kp: list[float] | dict[str, float] | None = Field(None, description="PD stiffness per joint [N m/rad, N/m for a prismatic joint]")
+    kd: list[float] | dict[str, float] | None = Field(None, description="PD damping per joint [N m s/rad, N s/m for a prismatic joint]")
+    perturbations: Perturbations = Field(default_factory=Perturbations, description="Monte Carlo over how the built robot differs")
+
+    @model_validator(mode="after")
+    def _gains(self) -> Validate:
+        if (self.kp is None) != (self.kd is None):
+            raise ValueError("give both kp and kd, or neither (then bandwidth and damping_ratio set them)")
+        for name in ("kp", "kd"):
+            v = getattr(self, name)
+            items = v.items() if isinstance(v, dict) else enumerate(v) if isinstance(v, list) else ()
+            for k, x in items:
+                if not (math.isfinite(x) and 0 <= x <= 1e9):
+                    raise ValueError(f"{name}.{k}: must be a gain in [0, 1e9] (got {x:g})")
+        return self
+
+
 class Limits(Section):
     """What the hardware can take: the bounds the verdict checks judge the design against.
 
@@ -695,10 +804,19 @@ class Limits(Section):
         "m", "Smallest bend radius of the spool cable: the spool outlines' radius of curvature must not be smaller "
         "(default: spool.cable.bend_radius)", None, gt=0, le=1.0
     )
+    saving_retained: float = quantity(
+        "1", "Share of the predicted saving of the nonlinear springs over no spring (C (11)) the median simulated sample must "
+        "keep (validate stage)", 0.8, ge=0, le=1,
+    )  # fmt: skip
     min_wall: float | None = quantity(
         "m", "Thinnest wall a spool part may have between its groove bottom, bore, keyway and anchor pocket (the process's, "
         "e.g. 1.0 mm for FDM printing, 0.5 mm machined aluminium)", None, gt=0, le=0.05,
     )  # fmt: skip
+
+
+# The validate stage's section is named after the stage; pydantic's deprecated BaseModel.validate classmethod
+# has that name too, and a field shadowing it only draws a warning (the instance attribute is the section).
+warnings.filterwarnings("ignore", message='Field name "validate" in "Spec" shadows an attribute', category=UserWarning)
 
 
 class Spec(Section):
@@ -731,4 +849,5 @@ class Spec(Section):
     codesign: Codesign | None = None
     spool: Spool | None = None
     emulation: Emulation | None = None
+    validate: Validate | None = None
     limits: Limits = Field(default_factory=Limits, description="Hardware bounds the verdict checks use (all optional)")

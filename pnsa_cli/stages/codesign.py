@@ -19,8 +19,10 @@ import pandas as pd
 from pnsa_cli.errors import NumericsError
 from pnsa_cli.papers import schmit2012
 from pnsa_cli.results import Check, Metric, StageOutput, Table
+from pnsa_cli.robot.drivetrain import joule_weights, reflected_inertia
 from pnsa_cli.spec import Spec, section_values, window_edges_off_grid
 from pnsa_cli.stages.common import PaperValue, Stage, reproduction_table
+from pnsa_cli.stages.drives import drive_outputs, resolve_drives
 from pnsa_cli.units import column_unit, cost_unit, listing, mixed, unit
 from pnsa_cli.units import per_joint as units_by_joint
 
@@ -46,6 +48,7 @@ class RobotSetup:
     q_max: np.ndarray
     q_bar: np.ndarray
     ik_rule: str
+    drives: list | None = None  # one robot.drivetrain.Drive per joint (robot.drives), or None
 
 
 def per_joint(value: Any, robot: Any, field: str, default: np.ndarray | None) -> tuple[np.ndarray | None, list[tuple[str, str]]]:
@@ -143,12 +146,22 @@ def _robot_setup(spec: Spec) -> tuple[RobotSetup | None, list[tuple[str, str]]]:
         problems.append(("codesign.sweep_joint", f"joint {cd.sweep_joint} does not exist (the robot has joints 1..{robot.n})"))
     elif not sprung[cd.sweep_joint - 1]:
         problems.append(("codesign.sweep_joint", f"joint {cd.sweep_joint} ({names[cd.sweep_joint - 1]}) carries no spring (robot.springs)"))
+    drives, more = resolve_drives(rb.drives, names)
+    problems += more
+    if cd.objective == "joule":
+        if rb.drives is None:
+            problems.append(("codesign.objective", "joule needs robot.drives (each joint's resistance, torque constant and ratio)"))
+        elif drives is not None:
+            dry = [n for n, d in zip(names, drives, strict=True) if not d.resistance > 0]
+            if dry:
+                problems.append(("codesign.objective", f"joule weighs each joint by R / (k_t n)^2: joint(s) {', '.join(dry)} have "
+                                 "resistance 0 in robot.drives, which would leave their torque free"))  # fmt: skip
     q_bar, rules, more = _waypoint_joints(spec, robot)
     problems += more
     if problems:
         return None, problems
     return RobotSetup(robot, sprung, effort, "urdf" if rb.effort_limit == "urdf" else "spec", v_max, v_source, transmission,
-                      q_min, q_max, q_bar, "; ".join(dict.fromkeys(rules))), []  # fmt: skip
+                      q_min, q_max, q_bar, "; ".join(dict.fromkeys(rules)), drives), []  # fmt: skip
 
 
 def _waypoint_joints(spec: Spec, robot: Any) -> tuple[np.ndarray, list[str], list[tuple[str, str]]]:
@@ -242,14 +255,20 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     rs = codesign_robot(spec)
     robot, q_bar, q_min, q_max, v_max = rs.robot, rs.q_bar, rs.q_min, rs.q_max, rs.v_max
     windows = stop_windows(spec, q_bar)
-    comp = designs.compare_designs(
-        robot, windows, task.period, q_min, q_max, n_t=cd.time_intervals, n_spring=cd.spring_intervals,
+    # the joule objective: the rotors' n^2 J_m in the dynamics, each joint's torque weighted by sqrt(2 R / (k_t n)^2)
+    joule = cd.objective == "joule"
+    dynamics = robot.with_armature(reflected_inertia(rs.drives)) if joule else robot
+    scale = np.sqrt(2.0 * joule_weights(rs.drives)) if joule else None
+    optimised = dynamics.scaled(scale) if joule else robot
+    comp_opt = designs.compare_designs(
+        optimised, windows, task.period, q_min, q_max, n_t=cd.time_intervals, n_spring=cd.spring_intervals,
         lam_nonlinear=cd.lambda_nonlinear, n_gauss=cd.gauss_points, maxiter=cd.max_iterations, ftol=cd.tolerance,
         progress=progress("outer optimisation (multi-start SQP)"),
         periodic=task.periodic, v_max=v_max, sprung=None if rs.sprung.all() else rs.sprung,
     )  # fmt: skip
+    comp = designs.physical(comp_opt, scale) if joule else comp_opt
     j = cd.sweep_joint - 1
-    nl_cost = designs.design_cost(comp, robot, "nonlinear")
+    nl_cost = designs.design_cost(comp, dynamics, "nonlinear")  # a fixed trajectory's springs do not depend on the objective
     X_opt = comp.get("optimal", "nonlinear").X
     sweep = designs.lambda_sweep(nl_cost, X_opt, lambdas=cd.lambda_sweep or [cd.lambda_nonlinear], joint=j)
     constrained, co = None, None
@@ -261,8 +280,9 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
         constrained = designs.constrained_spring(nl_cost, X_opt, points, k_min=sc_.k_min, joint=jc)
         if sc_.co_optimise:
             co = designs.cooptimised_constrained_spring(
-                comp, robot, windows, points, k_min=sc_.k_min, joint=jc, periodic=task.periodic,
+                comp_opt, optimised, windows, points, k_min=sc_.k_min * (scale[jc] if joule else 1.0), joint=jc, periodic=task.periodic,
                 maxiter=cd.max_iterations, ftol=cd.tolerance, progress=progress("Fig. 7 spring, trajectory co-optimised"),
+                report=(comp, dynamics) if joule else None,
             )  # fmt: skip
     paper = schmit2012.TABLE2 if cd.compare_with_table2 else None  # only the paper's own task has Table 2 to compare with
     tables = _codesign_tables(comp, rs, sweep, constrained, co, windows, task, paper)
@@ -285,6 +305,15 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     tables["reproduction"] = reproduction_table(rows)
     notes = _codesign_notes(comp, rs, cd)
     checks = _checks(comp, robot, ("nonlinear", "optimal"), constrained, co, rs.effort)
+    if joule:
+        metrics += [Metric(f"objective_{r.design}_{r.trajectory}", float(r.objective), "J",
+                           "copper loss per cycle the design minimised (codesign.objective: joule), sum R/(k_t n)^2 int u^2 dt")
+                    for r in comp.results]  # fmt: skip
+        notes.append("Objective: the drives' copper loss per cycle (codesign.objective: joule), with the rotors' reflected inertia "
+                     "n^2 J_m in the dynamics; the tables' torques include it, C (11) is reported beside it.")  # fmt: skip
+    if rs.drives is not None:
+        table, more, rating = drive_outputs(comp, robot, rs.drives, joule, ("nonlinear", "optimal"))
+        tables["drive"], metrics, checks = table, metrics + more, checks + rating
     return StageOutput(tables=tables, metrics=metrics, notes=notes, checks=checks)
 
 

@@ -48,6 +48,10 @@ def rnea_lagrangian_hessian(robot: Robot, q, qd, qdd, lam: np.ndarray, d=None, h
     """
     q, qd, qdd, lam = (np.asarray(a, float) for a in (q, qd, qdd, lam))
     S, n = q.shape
+    if getattr(robot, "torque_scale", None) is not None:
+        # a scaled robot's rows are s_i u0_i: lambda^T (s u0) = (s lambda)^T u0, and the Christoffel form below needs the
+        # symmetric mass matrix of the unscaled robot
+        return rnea_lagrangian_hessian(robot.unscaled(), q, qd, qdd, lam * robot.torque_scale[None, :], None, h)
 
     def grad(dd):
         return np.concatenate(

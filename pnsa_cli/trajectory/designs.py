@@ -16,7 +16,7 @@ the inner problem is the QP (63) at every X and the envelope-theorem gradient st
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -79,6 +79,9 @@ class DesignResult:
     peak_speed: np.ndarray
     weights: np.ndarray | None = None  # (S,) quadrature weights of the report grid [s]: int f dt = weights @ f
     abandoned: int = 0
+    # the objective the design minimised, without the penalty, in its own unit: C (11) [N^2 m^2 s] for effort, the
+    # copper loss per cycle [J] for joule (`physical`); C above is the optimised (60) in that same unit
+    objective: float | None = None
 
 
 @dataclass(frozen=True)
@@ -183,6 +186,7 @@ def _result(
         peak_speed=peak_speed(X, cost.n, cost.grid),
         weights=rep.weights,
         abandoned=int(abandoned),
+        objective=rep.C11,
     )
 
 
@@ -267,6 +271,23 @@ def compare_designs(
         v_max=v_max,
         sprung=None if sprung is None else tuple(bool(s) for s in sprung),
     )
+
+
+def physical(comparison: DesignComparison, scale: np.ndarray) -> DesignComparison:
+    """A comparison optimised on a scaled robot (Robot.scaled: joint i's torques times scale_i, the joule objective)
+    in physical units again: torques, springs and stiffnesses divided by scale_i, C11 (11) recomputed from the
+    physical u [N^2 m^2 s], mean |u| likewise; `objective` keeps what was minimised (the scaled C11, e.g. J), and C,
+    final_costs and spread stay in the objective's unit."""
+    s = np.asarray(scale, float)
+    out = []
+    for r in comparison.results:
+        u0, w, u = r.u0 / s, r.w / s, r.u / s
+        Y = r.Y / s[:, None] if np.size(r.Y) else r.Y
+        C11 = 0.5 * float(r.weights @ np.sum(u * u, axis=1))
+        out.append(replace(r, Y=Y, u0=u0, w=w, u=u, mean_abs_u=r.mean_abs_u / s, C11=C11, w_profile=r.w_profile / s[:, None],
+                           stiffness_profile=r.stiffness_profile / s[:, None], objective=r.C11))  # fmt: skip
+    return replace(comparison, results=tuple(out), mean_abs_u=np.array([r.mean_abs_u for r in out]),
+                   C11=np.array([r.C11 for r in out]))  # fmt: skip
 
 
 def design_cost(comparison: DesignComparison, robot: Robot, design: str = "nonlinear") -> TrajectoryCost:
@@ -439,13 +460,15 @@ def cooptimised_constrained_spring(
     ftol: float = TRAJ_SQP_FTOL,
     progress: Callable[[int, int], None] | None = None,
     method: str | None = None,
+    report: tuple[DesignComparison, Robot] | None = None,
 ) -> tuple[ConstrainedSpring, OptimizationResult]:
     """Fig. 7 with the trajectory co-optimised: minimise C*(X) with the stiffness bounds in the inner QP.
 
     Starts from the unconstrained nonlinear optimum (feasible: same windows, ranges and speed limits)
     and keeps the comparison's joint ranges and velocity limits (3). Returns the constrained spring on
     the new trajectory (its C_unconstrained is the unconstrained spring's cost on that same trajectory)
-    and the SQP result.
+    and the SQP result. report: (comparison, robot) the returned spring is evaluated with on the optimised trajectory
+    (the physical ones when the optimisation ran on a scaled robot; k_min is then the optimisation's, scaled).
     """
     cost = design_cost(comparison, robot, "nonlinear")
     con_cost = constrained_cost(cost, points, k_min, joint)
@@ -455,4 +478,7 @@ def cooptimised_constrained_spring(
         con_cost, par, X0, comparison.q_min, comparison.q_max, maxiter=maxiter, ftol=ftol, progress=progress, v_max=comparison.v_max,
         method=method,
     )
+    if report is not None:
+        cost = design_cost(report[0], report[1], "nonlinear")
+        k_min = k_min / (1.0 if robot.torque_scale is None else float(robot.torque_scale[joint]))
     return constrained_spring(cost, opt.X, points, k_min, joint), opt
