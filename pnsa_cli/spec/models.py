@@ -751,9 +751,10 @@ class Validate(Section):
         "s", "Simulation and control step, shortened to divide the period (default: the period in about 2000 steps, a whole "
         "number per trajectory interval, so that no step straddles a node where u jumps)", None, gt=0, le=0.1,
     )  # fmt: skip
-    bandwidth: float = quantity(
-        "Hz", "PD loop bandwidth: kp_i = A_ii (2 pi f)^2 and kd_i = 2 zeta A_ii 2 pi f with A(q) the mass matrix at the task's "
-        "mean posture (unless kp and kd are given)", 2.0, gt=0, le=1e3,
+    bandwidth: float | None = quantity(
+        "Hz", "PD loop bandwidth: kp_i = A_ii (2 pi f)^2 and kd_i = 2 zeta A_ii 2 pi f with A(q) the mass matrix (the rotors' "
+        "n^2 J_m included) at the task's mean posture, unless kp and kd are given; default ten times the task's frequency, 10 / T",
+        None, gt=0, le=1e3,
     )  # fmt: skip
     damping_ratio: float = quantity("1", "zeta of the PD loop", 1.0, gt=0, le=10)
     kp: list[float] | dict[str, float] | None = Field(None, description="PD stiffness per joint [N m/rad, N/m for a prismatic joint]")

@@ -9,13 +9,11 @@ check. The springs act between the links, not through the gearbox: the drive see
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 import pandas as pd
 
 from pnsa_cli.results import Check, Metric, Table
-from pnsa_cli.robot.drivetrain import Drive, drive_energy
+from pnsa_cli.robot.drivetrain import Drive, drive_energy, reflected_inertia
 
 
 def resolve_drives(spec_drives, joint_names) -> tuple[list[Drive] | None, list[tuple[str, str]]]:
@@ -38,18 +36,15 @@ def resolve_drives(spec_drives, joint_names) -> tuple[list[Drive] | None, list[t
     return out, []
 
 
-def _without_rotor(drives: list[Drive]) -> list[Drive]:
-    """The drives for torques that already carry the rotors' n^2 J_m qdd (the joule objective's dynamics)."""
-    return [replace(d, rotor_inertia=0.0) for d in drives]
-
-
 def drive_outputs(comp, robot, drives: list[Drive], rotor_in_dynamics: bool, design: tuple[str, str]) -> tuple[Table, list[Metric], list[Check]]:
     """The drive table, metrics and motor-rating check of every Table 2 design (design: the co-design's row)."""
-    use = _without_rotor(drives) if rotor_in_dynamics else drives
     names = list(robot.joint_names)  # energies are J whatever the joint; a motor's torque is N m (its shaft turns)
+    # a design whose dynamics carry the rotors (the joule objective) has n^2 J_m qdd in its u: the gearbox delivers
+    # only the rest to the links, and the rotor's own torque is the drive model's (before the gearbox, no losses)
+    rotor = reflected_inertia(drives) if rotor_in_dynamics else np.zeros(len(drives))
     rows, metrics, energies = [], [], {}
     for r in comp.results:
-        e = drive_energy(use, r.qd, r.qdd, r.u, r.weights)
+        e = drive_energy(drives, r.qd, r.qdd, r.u - rotor * r.qdd, r.weights)
         energies[(r.trajectory, r.design)] = e
         for i in range(robot.n):
             rows.append({"design": r.design, "trajectory": r.trajectory, "joint": i + 1, "energy": float(e.energy[i]),

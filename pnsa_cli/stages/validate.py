@@ -51,16 +51,22 @@ def _springs(up: StageOutput, design: str, trajectory: str, n: int) -> list:
     return springs
 
 
-def _gains(v, robot, q_mean: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """kp, kd per joint: the spec's, or a PD loop of the given bandwidth on the mass matrix's diagonal at the mean posture."""
+def bandwidth(v, period: float) -> float:
+    """The PD loop's bandwidth [Hz]: the spec's, or ten times the task's frequency."""
+    return float(v.bandwidth) if v.bandwidth is not None else 10.0 / period
+
+
+def _gains(v, robot, q_mean: np.ndarray, armature: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarray]:
+    """kp, kd per joint: the spec's, or a PD loop of the bandwidth on the mass matrix's diagonal (rotors included) at the
+    mean posture."""
     from pnsa_cli.stages.codesign import per_joint
 
     if v.kp is not None:
         return per_joint(v.kp, robot, "validate.kp", None)[0], per_joint(v.kd, robot, "validate.kd", None)[0]
     import pinocchio as pin
 
-    A = np.diag(pin.crba(robot.model, robot.model.createData(), q_mean)).copy()
-    w = 2.0 * np.pi * v.bandwidth
+    A = np.diag(pin.crba(robot.model, robot.model.createData(), q_mean)).copy() + armature
+    w = 2.0 * np.pi * bandwidth(v, period)
     return A * w * w, 2.0 * v.damping_ratio * A * w
 
 
@@ -86,11 +92,12 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     joule = cd.objective == "joule"
     # The built robot has its rotors: their reflected inertia n^2 J_m is in the simulated dynamics whenever drives are
     # given. A design that left it out (objective effort) gets it in its feedforward, as a controller that knows its
-    # motors would, and its torque on the links is judged without it, like its prediction: u_link = u - n^2 J_m qdd.
-    # The joule objective's design has it in its dynamics already.
+    # motors would, and its torque is judged without it, like its prediction; the joule objective's design has it in
+    # its dynamics already. The energy is the drive model's on the links' share u - n^2 J_m qdd (the rotor's own
+    # torque is the drive's, before the gearbox).
     armature = reflected_inertia(drives) if drives is not None else np.zeros(n)
     extra = armature if not joule else np.zeros(n)  # the rotor torque the design's u lacks
-    energy_drives = drives if (drives is None or not joule) else [_rotorless(d) for d in drives]
+    in_design = armature - extra  # the rotor torque the design's u carries (joule): the links get u less it
     mj = MujocoRobot(spec.robot.urdf_xml, robot.joint_names, armature=armature)
     steps = cd.time_intervals * int(np.ceil(STEPS_PER_CYCLE / cd.time_intervals))
     dt = T / steps if v.time_step is None else float(v.time_step)
@@ -104,21 +111,21 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     for k, design in enumerate(v.designs):
         ref, cols, weights = _reference(traj, design, v.trajectory, n, T, cd.time_intervals, extra)
         springs = _springs(up, design, v.trajectory, n)
-        kp, kd = _gains(v, robot, cols["q"].mean(axis=0))
+        kp, kd = _gains(v, robot, cols["q"].mean(axis=0), armature, T)
         pred_C = 0.5 * float(weights @ np.sum(cols["u"] ** 2, axis=1))
-        pred_E = _energy(energy_drives, cols["qd"], cols["qdd"], cols["u"], weights)
+        pred_E = _energy(drives, cols["qd"], cols["qdd"], cols["u"] - in_design * cols["qdd"], weights)
         for s, pert in enumerate(samples):
             sim = mj.simulate(ref, springs, kp, kd, cycles=v.cycles, dt=dt, perturbation=pert)
             last = sim.last_cycle
-            u_link = sim.u[last] - extra * sim.qdd[last]  # what the motor gives the links, its own rotor left out
+            u_motor = sim.u[last] - extra * sim.qdd[last]  # judged like the design's u: the rotor in it only where it is in the design
             # a torque held over a step does its work at the step's mean speed (the start's would bias the rotor's
             # energy by -n^2 J_m sum(dv^2)/2 a cycle: 4 % of a pendulum's here)
             qd_mid = sim.qd[last] + 0.5 * sim.dt * sim.qdd[last]
-            E = _energy(energy_drives, qd_mid, sim.qdd[last], u_link, sim.last_cycle_weights)
+            E = _energy(drives, qd_mid, sim.qdd[last], u_motor - in_design * sim.qdd[last], sim.last_cycle_weights)
             rows.append({
                 "design": design, "sample": s, "link_mass": float(pert.link_mass), "spring_scale": float(pert.spring_scale),
                 "damping": float(np.mean(pert.damping)), "friction": float(np.mean(pert.friction)), "predicted_C": pred_C,
-                "simulated_C": 0.5 * sim.dt * float(np.sum(u_link**2)), "predicted_energy": pred_E, "simulated_energy": E,
+                "simulated_C": 0.5 * sim.dt * float(np.sum(u_motor**2)), "predicted_energy": pred_E, "simulated_energy": E,
                 "tracking_rms": float(np.max(sim.rms_error)), "tracking_peak": float(np.max(sim.peak_error)),
             })  # fmt: skip
             if s == 0:
@@ -151,7 +158,7 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     notes = [
         f"MuJoCo {_mujoco_version()}: the URDF compiled by MuJoCo's own importer; RK4, {dt * 1e3:.3g} ms steps ({int(round(T / dt))} per "
         f"cycle), {v.cycles} cycles, the last one judged; PD gains kp {_fmt(kp)}, kd {_fmt(kd)} "
-        + ("(the spec's)." if v.kp is not None else f"({v.bandwidth:g} Hz, zeta {v.damping_ratio:g}, on A(q) at the mean posture)."),
+        + ("(the spec's)." if v.kp is not None else f"({bandwidth(v, T):.3g} Hz, zeta {v.damping_ratio:g}, on A(q) at the mean posture)."),
         f"Monte Carlo: {p.samples} samples (seed {p.seed}): link masses {_range(p.range_of('link_mass'))}, springs "
         f"{_range(p.range_of('spring'))}, damping "
         f"{p.damping[0]:g}..{p.damping[1]:g}, Coulomb friction {p.friction[0]:g}..{p.friction[1]:g} (joint units).",
@@ -159,12 +166,6 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
          else "Energy: without robot.drives, the actuators' positive mechanical work per cycle (no motor model)."),
     ]
     return StageOutput(tables=tables, metrics=metrics, notes=notes, checks=checks)
-
-
-def _rotorless(d):
-    from dataclasses import replace
-
-    return replace(d, rotor_inertia=0.0)  # the torque already carries n^2 J_m qdd (in the dynamics)
 
 
 def _range(r: tuple[float, float]) -> str:

@@ -15,6 +15,9 @@ robot:
   effort_limit: urdf          # 18 N m hip, 28 N m knee (motor torque x gear ratio)
   velocity_limit: urdf        # 40 rad/s
   transmission: {hip: 6.0, knee: 9.33}   # the Mini Cheetah's gear ratios: torques at the motors too
+  drives:                     # Cheetah-Software MiniCheetah.h: k_t 0.05 N m/A, R 0.173 Ohm, rotor 63e-6 kg m^2
+    hip: {ratio: 6.0, torque_constant: 0.05, resistance: 0.173, rotor_inertia: 63.0e-6, efficiency: 0.9}
+    knee: {ratio: 9.33, torque_constant: 0.05, resistance: 0.173, rotor_inertia: 63.0e-6, efficiency: 0.9}
 task:
   period: 0.6                 # s, a trot stride of the Mini Cheetah's order
   periodic: true
@@ -31,12 +34,22 @@ codesign:
   spring_range: [[-0.7, 0.7], [0.7, 2.3]]   # rad, hip and knee: the cycle's span with margin
   lambda_sweep: [0.02, 0.2, 2.0]
   sweep_joint: 2              # the knee
+  objective: joule            # the motors' copper loss, rotors in the dynamics: effort's springs cost this leg energy
 spool:
   design: nonlinear
   trajectory: optimal
   joints:
     - {reduction_ratio: 1.0, anchor_distance: 0.08, max_radius: 0.03, pre_extension: 0.05, sized: pair}
     - {reduction_ratio: 1.0, anchor_distance: 0.08, max_radius: 0.03, pre_extension: 0.05, sized: pair}
+validate:                     # the co-designed leg in MuJoCo, closed loop, nominal and perturbed
+  cycles: 3
+  perturbations:
+    samples: 8
+    seed: 1
+    link_mass: 0.1            # +-10 %
+    spring: 0.05              # a spring constant +-5 % off its nominal
+    damping: [0.0, 0.01]      # N m s/rad: Cheetah-Software's joint damping 0.01
+    friction: [0.0, 0.2]      # N m: its joint dry friction 0.2
 limits:
   cable_bend_radius: 0.002    # m, a 1 mm steel cable
 notes:
@@ -46,3 +59,14 @@ notes:
     flexes to 2 rad in swing; the leg hangs from a fixed hip, so the ground's reaction in stance is
     not modelled.
   robot.transmission: The Mini Cheetah's hip and knee gear ratios (Cheetah-Software MiniCheetah.h).
+  robot.drives: >
+    Cheetah-Software MiniCheetah.h gives the motor's torque constant (0.05 N m/A), winding resistance (0.173 Ohm)
+    and the gear ratios; the rotor inertia 63e-6 kg m^2 is specs/robots/README.md's; the planetary gearbox's
+    efficiency (0.9) is not published: a choice.
+  codesign.objective: >
+    The rotors' reflected inertia (2.3e-3 kg m^2 at the hip, 5.5e-3 at the knee) is of the leg's own order, so
+    springs co-designed for C (11) make the trajectory faster and cost energy (0.445 J a cycle against 0.282 J
+    without springs); minimising the copper loss with the rotors in the dynamics saves it (README).
+  validate.perturbations: >
+    Masses +-10 % and springs +-5 % as a built leg may differ; the joint damping and dry friction ranges end at
+    Cheetah-Software's simulation values (0.01 N m s/rad, 0.2 N m).

@@ -13,6 +13,8 @@ robot:
   effort_limit: urdf          # 150 N m (base, shoulder, elbow), 28 N m (wrists)
   velocity_limit: urdf        # pi rad/s
   ik: numeric
+  drives:                     # illustrative (UR publishes no motor data): a 100:1 harmonic drive on every joint
+    all: {ratio: 101.0, torque_constant: 0.13, resistance: 0.5, rotor_inertia: 3.0e-5, efficiency: 0.8, continuous_torque: 1.2}
 task:
   period: 6.0
   periodic: true
@@ -36,7 +38,20 @@ spool:
   joints:                     # one per sprung joint: shoulder lift, elbow
     - {reduction_ratio: 1.0, anchor_distance: 0.2, max_radius: 0.08, pre_extension: 0.2, sized: pair}
     - {reduction_ratio: 1.0, anchor_distance: 0.2, max_radius: 0.08, pre_extension: 0.2, sized: pair}
+  cable: {diameter: 0.002, bend_radius: 0.02, friction: 0.003}   # a 2 mm 7x19 steel cable over guide pulleys
+  part:
+    bore: {diameter: 0.02, key: keyway}   # the spools slide onto a keyed 20 mm shaft beside the joint
+validate:
+  cycles: 2
+  perturbations: {samples: 6, seed: 2, link_mass: 0.1, spring: 0.05, damping: [0.0, 0.5], friction: [0.0, 2.0]}
+limits:
+  min_wall: 0.002             # m, what a machined aluminium spool keeps between groove, bore and anchor pocket
 notes:
+  robot.drives: >
+    UR publishes neither motor nor gearbox data; a 101:1 harmonic drive with a small servo motor on every
+    joint is a choice of the example's order (its continuous 1.2 N m at the motor is 121 N m at the joint).
+  spool.cable: A 2 mm 7x19 stainless cable (bend radius about 10 diameters) turned by guide pulleys on bearings.
+  validate.perturbations: Joint friction up to 2 N m and damping up to 0.5 N m s/rad are of a harmonic drive's order.
   task.waypoints: A pick-and-place cycle chosen for the example; the poses keep the tool pointing down.
   task.initial_guess: >
     The UR5e's joint space has many solutions per pose; starting the IK from UR's usual home picks the
