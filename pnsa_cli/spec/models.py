@@ -753,7 +753,7 @@ class Validate(Section):
     )  # fmt: skip
     bandwidth: float | None = quantity(
         "Hz", "PD loop bandwidth: kp_i = A_ii (2 pi f)^2 and kd_i = 2 zeta A_ii 2 pi f with A(q) the mass matrix (the rotors' "
-        "n^2 J_m included) at the task's mean posture, unless kp and kd are given; default ten times the task's frequency, 10 / T",
+        "n^2 J_m included) at the task's mean posture, unless kp and kd are given; default ten times the task's frequency, 10 / T, and at least 5 Hz",
         None, gt=0, le=1e3,
     )  # fmt: skip
     damping_ratio: float = quantity("1", "zeta of the PD loop", 1.0, gt=0, le=10)

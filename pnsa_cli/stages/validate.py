@@ -23,6 +23,7 @@ from pnsa_cli.units import column_unit
 from pnsa_cli.units import per_joint as units_by_joint
 
 STEPS_PER_CYCLE = 2000  # the default step: the period in 2000 steps, rounded to a whole number per trajectory interval
+LOOP_STEPS = 50  # steps per period of the PD loop's bandwidth, at least
 TRACKING_POINTS = 400  # samples per joint and design of the tracking table (the last cycle, evenly thinned)
 
 
@@ -51,9 +52,13 @@ def _springs(up: StageOutput, design: str, trajectory: str, n: int) -> list:
     return springs
 
 
+MIN_BANDWIDTH = 5.0  # Hz: a position loop of a robot joint; below it a slow task's loop cannot hold an arm up (the paper
+# arm, unstable about its lifted postures at ~0.6 Hz, strayed 1.9 rad at 0.5 Hz = 10 / T)
+
+
 def bandwidth(v, period: float) -> float:
-    """The PD loop's bandwidth [Hz]: the spec's, or ten times the task's frequency."""
-    return float(v.bandwidth) if v.bandwidth is not None else 10.0 / period
+    """The PD loop's bandwidth [Hz]: the spec's, or ten times the task's frequency and at least MIN_BANDWIDTH."""
+    return float(v.bandwidth) if v.bandwidth is not None else max(10.0 / period, MIN_BANDWIDTH)
 
 
 def _gains(v, robot, q_mean: np.ndarray, armature: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarray]:
@@ -99,8 +104,10 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     extra = armature if not joule else np.zeros(n)  # the rotor torque the design's u lacks
     in_design = armature - extra  # the rotor torque the design's u carries (joule): the links get u less it
     mj = MujocoRobot(spec.robot.urdf_xml, robot.joint_names, armature=armature)
-    steps = cd.time_intervals * int(np.ceil(STEPS_PER_CYCLE / cd.time_intervals))
-    dt = T / steps if v.time_step is None else float(v.time_step)
+    # the step: about STEPS_PER_CYCLE a period, and short against the PD loop (a held torque's loop of bandwidth f is
+    # stable for dt << 1 / f: at dt = 1 / (20 f) the paper arm's loop diverged, at 1 / (100 f) it tracks to 2e-6 rad)
+    per = int(np.ceil(max(STEPS_PER_CYCLE, T * LOOP_STEPS * bandwidth(v, T)) / cd.time_intervals))
+    dt = T / (cd.time_intervals * per) if v.time_step is None else float(v.time_step)
     p = v.perturbations
     draws = PerturbationRanges(link_mass=p.range_of("link_mass"), spring_scale=p.range_of("spring"), damping=tuple(p.damping),
                                friction=tuple(p.friction), seed=p.seed).sample(p.samples, n_joints=n)  # fmt: skip

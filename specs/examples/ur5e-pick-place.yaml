@@ -45,7 +45,7 @@ validate:
   cycles: 2
   perturbations: {samples: 6, seed: 2, link_mass: 0.1, spring: 0.05, damping: [0.0, 0.5], friction: [0.0, 2.0]}
 limits:
-  min_wall: 0.002             # m, what a machined aluminium spool keeps between groove, bore and anchor pocket
+  min_wall: 0.0015            # m, what a machined aluminium spool keeps between groove, bore and anchor pocket
 notes:
   robot.drives: >
     UR publishes neither motor nor gearbox data; a 101:1 harmonic drive with a small servo motor on every
