@@ -195,3 +195,15 @@ def test_the_derived_code_sees_a_lazy_import():
 
     spool = next(s for s in _stages() if s.name == "spool")
     assert "pnsa_cli.spool.solid" in graph.stage_code(spool) and "pnsa_cli.spool.solid" in code_closure("pnsa_cli.stages.parts")
+
+
+def test_stages_read_each_other_only_through_the_task_stages_typed_result():
+    """Issue 23: a stage imports no other stage's module (it reads the outputs handed to it), except the task stage's,
+    whose TaskSetup every stage that moves the robot reads; the robot and task are resolved there alone."""
+    stage_modules = {s.run.__module__ for s in _stages()}
+    for s in _stages():
+        internal, _ = imports_of(MODULES[s.run.__module__])
+        others = (internal & stage_modules) - {s.run.__module__, "pnsa_cli.stages.task"}
+        assert not others, f"{s.name} imports the stage module(s) {sorted(others)}"
+    defines_ik = [m for m, p in MODULES.items() if m.startswith("pnsa_cli.stages") and "waypoint_ik(" in p.read_text(encoding="utf-8")]
+    assert defines_ik == ["pnsa_cli.stages.task"]

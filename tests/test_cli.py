@@ -152,7 +152,8 @@ def _least_squares_then_analytic(spec, inputs, progress):
 
 
 PROGRESS_STAGES = tuple(
-    __import__("dataclasses").replace(s, run=_least_squares_then_analytic) if s.name == "analytic" else s for s in graph.STAGES
+    __import__("dataclasses").replace(s, run=_least_squares_then_analytic, reads=(*s.reads, "actuator.cam.k_c")) if s.name == "analytic" else s
+    for s in graph.STAGES
 )
 
 

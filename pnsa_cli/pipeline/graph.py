@@ -25,7 +25,8 @@ from pnsa_cli.errors import SpecError
 from pnsa_cli.pipeline import code
 from pnsa_cli.results import CHECKS_TABLE
 from pnsa_cli.spec import Spec, section_values
-from pnsa_cli.stages import analytic, calibration, codesign, dynamics, emulation, mechanism, spool, validate
+from pnsa_cli.spec.share import share
+from pnsa_cli.stages import analytic, calibration, codesign, dynamics, emulation, mechanism, spool, task, validate
 from pnsa_cli.stages.common import Stage
 
 # The registry, in dependency order: a stage comes after every stage it needs.
@@ -34,6 +35,7 @@ STAGES: tuple[Stage, ...] = (
     analytic.STAGE,
     mechanism.STAGE,
     dynamics.STAGE,
+    task.STAGE,
     codesign.STAGE,
     spool.STAGE,
     emulation.STAGE,
@@ -125,6 +127,12 @@ def code_hash(stage: Stage) -> str:
 
 def figure_hash(stage: Stage) -> str:
     return _hash_sources((stage.figures, "pnsa_cli.report.figures.common"))
+
+
+def run_stage(stage: Stage, spec: Spec, inputs: dict[str, Any], progress: Any) -> Any:
+    """A stage's output: its run on its share of the spec (the values its `reads` names, spec/share.py) and the outputs
+    of the stages it needs."""
+    return stage.run(share(spec, stage.reads, stage.name), {n: inputs[n] for n in stage.needs}, progress)
 
 
 def draw_figures(stage: Stage, output: Any) -> dict[str, Any]:

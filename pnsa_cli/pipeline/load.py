@@ -85,15 +85,21 @@ def section_problems(data: Any, registry: Registry | None = None) -> list[tuple[
         return problems
     selected = graph.selected_names(names, data.get, registry)
     direct = set(names) if names is not None else {s.name for s in registry if data.get(s.section) is not None}
-    reported: set[str] = set()
+    readers: dict[str, list[str]] = {}  # missing section -> the selected stages that read it, in registry order
     for stage in registry:
         if stage.name not in selected:
             continue
-        by = "" if stage.name in direct else _wanted_by(stage.name, direct, registry)
         for section in (stage.section, *stage.requires):
-            if data.get(section) is None and section not in reported:
-                reported.add(section)
-                problems.append((section, f"required field is missing (read by the {stage.name} stage{by})"))
+            if data.get(section) is None and stage.name not in readers.setdefault(section, []):
+                readers[section].append(stage.name)
+    for section, names_ in readers.items():
+        if not names_:
+            continue
+        if len(names_) == 1:
+            by = "" if names_[0] in direct else _wanted_by(names_[0], direct, registry)
+            problems.append((section, f"required field is missing (read by the {names_[0]} stage{by})"))
+        else:
+            problems.append((section, f"required field is missing (read by the {', '.join(names_[:-1])} and {names_[-1]} stages)"))
     return spec_mod.unique(problems)
 
 

@@ -240,7 +240,7 @@ def run_spec(
                     if stage.name in needed_later:
                         output, _ = cache.load(stage.name, key)
                 else:
-                    output = stage.run(spec, {n: outputs[n] for n in stage.needs}, progress)
+                    output = graph.run_stage(stage, spec, outputs, progress)
                     _check_tables(stage, output)
                     cache.save(stage.name, key, output, replace=force)
                 if stage.name in needed_later:
@@ -354,7 +354,7 @@ def evaluate_spec(
             if hit:
                 output, _ = cache.load(stage.name, key)
             else:
-                output = stage.run(spec, {n: outputs[n] for n in stage.needs}, _no_progress)
+                output = graph.run_stage(stage, spec, outputs, _no_progress)
                 _check_tables(stage, output)
             metrics, checks = output.metrics, output.checks
             if stage.name in last_use:

@@ -2,9 +2,9 @@
 
 Table 2's six designs (no, linear and nonlinear springs, each on the initial and on its own
 co-optimised trajectory) under the joint range and velocity limits of (3), the lambda sweep (Fig. 6)
-and the stiffness-constrained spring (Fig. 7), on the robot of the spec's URDF (Pinocchio).
-`check` loads the robot and solves the task's inverse kinematics before anything runs, so a bad
-URDF, an unreachable waypoint or a task too fast for the velocity limits is a spec error.
+and the stiffness-constrained spring (Fig. 7), on the robot of the spec's URDF (Pinocchio), from the
+task stage's resolved robot and task (TaskSetup: joints, bounds, the waypoints' joint values). `check`
+says before anything runs what of the codesign section does not fit the robot.
 """
 
 from __future__ import annotations
@@ -20,231 +20,77 @@ from pnsa_cli.errors import NumericsError
 from pnsa_cli.papers import schmit2012
 from pnsa_cli.results import Check, Metric, StageOutput, Table
 from pnsa_cli.robot.drivetrain import joule_weights, reflected_inertia
-from pnsa_cli.spec import Spec, section_values, window_edges_off_grid
+from pnsa_cli.spec import Spec
 from pnsa_cli.stages.common import PaperValue, Stage, reproduction_table
 from pnsa_cli.stages.drives import drive_outputs, resolve_drives
+from pnsa_cli.stages.task import TaskSetup, load_robot, resolve_joints, robot_of
 from pnsa_cli.units import column_unit, cost_unit, listing, mixed, unit
 from pnsa_cli.units import per_joint as units_by_joint
 
 
-@dataclass(frozen=True)
-class RobotSetup:
-    """The robot and the task as the spec gives them, resolved to arrays for the numerics.
-
-    sprung (n,) bool; effort (n,) [N m or N] and its source; v_max (n,) [rad/s or m/s] of (3) or None
-    and its source (urdf | spec | none); transmission (n,) motor/joint ratios [1]; q_min, q_max (n,)
-    spring (and trajectory) ranges; q_bar (W, n) the waypoints' joint values; ik_rule: how they were
-    found (for the notes).
-    """
-
-    robot: Any
-    sprung: np.ndarray
-    effort: np.ndarray
-    effort_source: str
-    v_max: np.ndarray | None
-    v_source: str
-    transmission: np.ndarray
-    q_min: np.ndarray
-    q_max: np.ndarray
-    q_bar: np.ndarray
-    ik_rule: str
-    drives: list | None = None  # one robot.drivetrain.Drive per joint (robot.drives), or None
-
-
-def per_joint(value: Any, robot: Any, field: str, default: np.ndarray | None) -> tuple[np.ndarray | None, list[tuple[str, str]]]:
-    """One value per joint from a list in URDF order or a name -> value mapping (others: default).
-
-    Returns (array (n,) or None, problems): a list of the wrong length, an unknown joint name, or a
-    mapping that leaves a joint without value when there is no default, are spec problems at `field`.
-    """
-    names = list(robot.joint_names)
-    if isinstance(value, dict):
-        unknown = [k for k in value if k not in names]
-        if unknown:
-            return None, [(f"{field}.{k}", f"unknown joint (have: {', '.join(names)})") for k in unknown]
-        missing = [k for k in names if k not in value]
-        if missing and default is None:
-            return None, [(field, f"no value for joint(s) {', '.join(missing)}: give every joint ({', '.join(names)})")]
-        out = np.array([float(value[k]) if k in value else float(default[i]) for i, k in enumerate(names)])
-        return out, []
-    if len(value) != robot.n:
-        return None, [(field, f"needs {robot.n} values, one per joint ({', '.join(names)}) (got {len(value)})")]
-    return np.asarray(value, float), []
-
-
-_SETUPS: dict[str, tuple[RobotSetup | None, list[tuple[str, str]]]] = {}
-
-
-def robot_setup(spec: Spec) -> tuple[RobotSetup | None, list[tuple[str, str]]]:
-    """(RobotSetup or None, spec problems), for `check` and `run` alike (the same IK, solved once per process)."""
-    import json
-
-    key = json.dumps({k: section_values(spec, (k,))[k] for k in ("robot", "task", "codesign")}, sort_keys=True)
-    if key not in _SETUPS:
-        if len(_SETUPS) > 8:
-            _SETUPS.clear()
-        _SETUPS[key] = _robot_setup(spec)
-    return _SETUPS[key]
-
-
-def _robot_setup(spec: Spec) -> tuple[RobotSetup | None, list[tuple[str, str]]]:
-    from pnsa_cli.robot.model import Robot, UrdfError
-
-    rb, cd = spec.robot, spec.codesign
-    try:
-        robot = Robot.from_urdf_string(rb.urdf_xml, ee_frame=rb.end_effector)
-    except UrdfError as exc:
-        return None, [("robot.urdf", f"{rb.urdf}: {p}") for p in exc.problems]
-    except ValueError as exc:
-        return None, [("robot.urdf", f"{rb.urdf}: {exc}")]
-    names = list(robot.joint_names)
-    problems: list[tuple[str, str]] = []
-    if rb.springs == "all":
-        sprung = np.ones(robot.n, bool)
-    else:
-        unknown = [j for j in rb.springs if j not in names]
-        problems += [(f"robot.springs.{rb.springs.index(j)}", f"unknown joint '{j}' (have: {', '.join(names)})") for j in unknown]
-        sprung = np.array([j in rb.springs for j in names])
-        if not sprung.any() and not unknown:
-            problems.append(("robot.springs", "names no joint: give at least one joint that carries a spring"))
-    urdf_effort = np.asarray(robot.effort_max, float)
-    effort, more = (urdf_effort, []) if rb.effort_limit == "urdf" else per_joint(rb.effort_limit, robot, "robot.effort_limit", urdf_effort)
-    problems += more
-    v_max, v_source = None, "none"
-    if rb.velocity_limit == "urdf":
-        v = np.asarray(robot.v_max, float)
-        bad = [names[i] for i in range(robot.n) if not (v[i] > 0 and math.isfinite(v[i]))]
-        if bad:
-            problems.append(("robot.velocity_limit",
-                             f"the URDF gives joint(s) {', '.join(bad)} no positive velocity limit; give one value per joint, or none"))
-        v_max, v_source = v, "urdf"
-    elif rb.velocity_limit != "none":
-        v_max, more = per_joint(rb.velocity_limit, robot, "robot.velocity_limit", np.asarray(robot.v_max, float))
-        problems += more
-        v_source = "spec"
-    transmission, more = (np.ones(robot.n), []) if rb.transmission is None else per_joint(rb.transmission, robot, "robot.transmission", np.ones(robot.n))
-    problems += more
+def spring_ranges(spec: Spec, setup: TaskSetup) -> tuple[np.ndarray | None, np.ndarray | None, list[tuple[str, str]]]:
+    """(q_min, q_max, problems): each joint's spring range, which also bounds the optimised trajectory (3): the URDF's
+    joint limits (codesign.spring_range: joint_limits) or one [q_min, q_max] pair per joint."""
+    cd = spec.codesign
     if cd.spring_range == "joint_limits":
-        q_min, q_max = np.asarray(robot.q_lower, float), np.asarray(robot.q_upper, float)
-        open_ended = [names[i] for i in range(robot.n) if not (math.isfinite(q_min[i]) and math.isfinite(q_max[i]))]
-        if open_ended:
-            problems.append(("codesign.spring_range", f"joint(s) {', '.join(open_ended)} have no finite URDF limits "
-                             "(continuous): give one [q_min, q_max] pair per joint"))  # fmt: skip
-    elif len(cd.spring_range) != robot.n:
-        problems.append(("codesign.spring_range", f"needs {robot.n} pairs, one per joint (got {len(cd.spring_range)})"))
-        q_min = q_max = None
-    else:
-        pairs = np.asarray(cd.spring_range, float)
-        q_min, q_max = pairs[:, 0], pairs[:, 1]
-    sc_ = cd.stiffness_constraint
-    if sc_ is not None:
-        if not 1 <= sc_.joint <= robot.n:
-            problems.append(("codesign.stiffness_constraint.joint", f"joint {sc_.joint} does not exist (the robot has joints 1..{robot.n})"))
-        elif not sprung[sc_.joint - 1]:
-            problems.append(("codesign.stiffness_constraint.joint", f"joint {sc_.joint} ({names[sc_.joint - 1]}) carries no spring (robot.springs)"))
-    if not 1 <= cd.sweep_joint <= robot.n:
-        problems.append(("codesign.sweep_joint", f"joint {cd.sweep_joint} does not exist (the robot has joints 1..{robot.n})"))
-    elif not sprung[cd.sweep_joint - 1]:
-        problems.append(("codesign.sweep_joint", f"joint {cd.sweep_joint} ({names[cd.sweep_joint - 1]}) carries no spring (robot.springs)"))
-    drives, more = resolve_drives(rb.drives, names)
+        open_ended = [setup.names[i] for i in range(setup.n) if not (math.isfinite(setup.q_lower[i]) and math.isfinite(setup.q_upper[i]))]
+        problems = [] if not open_ended else [("codesign.spring_range", f"joint(s) {', '.join(open_ended)} have no finite URDF "
+                                               "limits (continuous): give one [q_min, q_max] pair per joint")]  # fmt: skip
+        return setup.q_lower, setup.q_upper, problems
+    if len(cd.spring_range) != setup.n:
+        return None, None, [("codesign.spring_range", f"needs {setup.n} pairs, one per joint (got {len(cd.spring_range)})")]
+    pairs = np.asarray(cd.spring_range, float)
+    return pairs[:, 0], pairs[:, 1], []
+
+
+def _joint_number_problems(field: str, joint: int, names, sprung) -> list[tuple[str, str]]:
+    if not 1 <= joint <= len(names):
+        return [(field, f"joint {joint} does not exist (the robot has joints 1..{len(names)})")]
+    if not sprung[joint - 1]:
+        return [(field, f"joint {joint} ({names[joint - 1]}) carries no spring (robot.springs)")]
+    return []
+
+
+def codesign_problems(spec: Spec, setup: TaskSetup) -> list[tuple[str, str]]:
+    """What of the codesign section does not fit the robot: the spring ranges, the joints the Fig. 6 sweep and the
+    Fig. 7 constraint name, the drives and the joule objective's need of them."""
+    cd, rb = spec.codesign, spec.robot
+    problems = spring_ranges(spec, setup)[2]
+    if cd.stiffness_constraint is not None:
+        problems += _joint_number_problems("codesign.stiffness_constraint.joint", cd.stiffness_constraint.joint, setup.names, setup.sprung)
+    problems += _joint_number_problems("codesign.sweep_joint", cd.sweep_joint, setup.names, setup.sprung)
+    drives, more = resolve_drives(rb.drives, list(setup.names))
     problems += more
     if cd.objective == "joule":
         if rb.drives is None:
             problems.append(("codesign.objective", "joule needs robot.drives (each joint's resistance, torque constant and ratio)"))
         elif drives is not None:
-            dry = [n for n, d in zip(names, drives, strict=True) if not d.resistance > 0]
+            dry = [n for n, d in zip(setup.names, drives, strict=True) if not d.resistance > 0]
             if dry:
                 problems.append(("codesign.objective", f"joule weighs each joint by R / (k_t n)^2: joint(s) {', '.join(dry)} have "
                                  "resistance 0 in robot.drives, which would leave their torque free"))  # fmt: skip
-    q_bar, rules, more = _waypoint_joints(spec, robot)
-    problems += more
+    return problems
+
+
+@dataclass(frozen=True)
+class _Setup:
+    """The task stage's setup with what the co-design adds: the spring ranges and the drives."""
+
+    task: TaskSetup
+    robot: Any
+    q_min: np.ndarray
+    q_max: np.ndarray
+    drives: list | None
+
+
+def _setup(spec: Spec, inputs: dict[str, StageOutput]) -> _Setup:
+    setup = TaskSetup.read(inputs["task"])
+    q_min, q_max, problems = spring_ranges(spec, setup)
+    problems += resolve_drives(spec.robot.drives, list(setup.names))[1]
     if problems:
-        return None, problems
-    return RobotSetup(robot, sprung, effort, "urdf" if rb.effort_limit == "urdf" else "spec", v_max, v_source, transmission,
-                      q_min, q_max, q_bar, "; ".join(dict.fromkeys(rules)), drives), []  # fmt: skip
-
-
-def _waypoint_joints(spec: Spec, robot: Any) -> tuple[np.ndarray, list[str], list[tuple[str, str]]]:
-    """(W, n) joint values of the waypoints, the IK rules used, and the problems (unreachable, outside the limits).
-
-    Joint-space waypoints are taken as given; Cartesian ones (position or pose) are solved in time
-    order, each from the previous waypoint's joint values (task.initial_guess for the first). A target
-    that repeats an earlier one takes that waypoint's joint values: on a redundant robot the nearest
-    solution could differ, and a periodic task (p5 = p1 in Table 1) needs the same joints at both ends.
-    """
-    from pnsa_cli.robot.numeric_ik import pose_target, position_target
-    from pnsa_cli.robot.task_ik import numeric_rule, waypoint_ik
-
-    task = spec.task
-    problems: list[tuple[str, str]] = []
-    q_prev = None
-    if task.initial_guess is not None:
-        q_prev, more = per_joint(task.initial_guess, robot, "task.initial_guess", None)
-        problems += more
-    rows, solved = [], {}
-    # one sentence per rule that placed a waypoint, in the order the rules first apply; the numeric IK's says
-    # what its first waypoint started from (the rule a call of waypoint_ik reports sees one waypoint only)
-    rules: dict[str, str] = {}
-    lo, hi = np.asarray(robot.q_lower, float), np.asarray(robot.q_upper, float)
-    for i, w in enumerate(task.waypoints):
-        path = f"task.waypoints.{i}"
-        q = None
-        if w.joints is not None:
-            q, more = per_joint(w.joints, robot, f"{path}.joints", None)
-            problems += more
-            if q is not None:
-                out = [f"{robot.joint_names[j]} = {q[j]:.4g} outside [{lo[j]:.4g}, {hi[j]:.4g}]" for j in range(robot.n)
-                       if not lo[j] - 1e-12 <= q[j] <= hi[j] + 1e-12]  # fmt: skip
-                if out:
-                    problems.append((f"{path}.joints", f"beyond the URDF joint limits: {'; '.join(out)}"))
-                rules.setdefault("joints", "joint-space waypoints as given")
-        else:
-            field = f"{path}.position" if w.position is not None else f"{path}.pose"
-            same = repr(w.position if w.position is not None else w.pose.model_dump())
-            if same in solved:
-                q = solved[same]
-                rows.append(q)
-                q_prev = q
-                rules.setdefault("repeat", "a waypoint whose target repeats an earlier one's takes that waypoint's joint values")
-                continue
-            try:
-                target = (position_target(w.position, w.name) if w.position is not None
-                          else pose_target(w.pose.position, quaternion=w.pose.quaternion, rpy=w.pose.rpy, name=w.name))
-                res = waypoint_ik(robot, [target], method=spec.robot.ik, elbow=task.elbow, q_init=q_prev)
-                q = res.q[0]
-                solved[same] = q
-                if res.method == "numeric":
-                    first = None  # the first waypoint is given in joint space: every IK start is a previous waypoint
-                    if i == 0:
-                        first = ("task.initial_guess" if task.initial_guess is not None
-                                 else "the zero configuration clipped into the limits (task.initial_guess is not given)")
-                    rules.setdefault("numeric", numeric_rule(first))
-                else:
-                    unused = "; task.initial_guess is not used (the closed form needs no start)" if task.initial_guess is not None else ""
-                    rules.setdefault("closed_form", res.rule + unused)
-            except (NumericsError, ValueError) as exc:
-                problems.append((field, str(exc)))
-        rows.append(q if q is not None else np.full(robot.n, np.nan))
-        if q is not None:
-            q_prev = q
-    return np.array(rows).reshape(len(task.waypoints), robot.n), list(rules.values()), problems
-
-
-def stop_windows(spec: Spec, q_bar) -> list:
-    """The task's waypoints as the trajectory's stop windows (Schmit & Okada Sec. 4.4, Table 1) at their joint
-    values q_bar (W, n): what the co-design, its feasibility check and the emulation's co-optimisation hold."""
-    from pnsa_cli.trajectory.hermite_traj import StopWindow
-
-    return [StopWindow(w.t[0], w.t[1], q, w.name, rest=w.stop) for w, q in zip(spec.task.waypoints, q_bar, strict=True)]
-
-
-def codesign_robot(spec: Spec) -> RobotSetup:
-    """The resolved robot and task of a valid spec (validation has reported any problem already)."""
-    setup, problems = robot_setup(spec)
-    if setup is None:
         path, message = problems[0]
         raise NumericsError(f"{path}: {message}")
-    return setup
+    return _Setup(setup, robot_of(spec), q_min, q_max, resolve_drives(spec.robot.drives, list(setup.names))[0])
 
 
 def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
@@ -252,9 +98,10 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     from pnsa_cli.trajectory import designs
 
     cd, task = spec.codesign, spec.task
-    rs = codesign_robot(spec)
-    robot, q_bar, q_min, q_max, v_max = rs.robot, rs.q_bar, rs.q_min, rs.q_max, rs.v_max
-    windows = stop_windows(spec, q_bar)
+    rs = _setup(spec, inputs)
+    ts = rs.task
+    robot, q_bar, q_min, q_max, v_max = rs.robot, ts.q_bar, rs.q_min, rs.q_max, ts.v_max
+    windows = ts.windows()
     # the joule objective: the rotors' n^2 J_m in the dynamics, each joint's torque weighted by sqrt(2 R / (k_t n)^2)
     joule = cd.objective == "joule"
     dynamics = robot.with_armature(reflected_inertia(rs.drives)) if joule else robot
@@ -264,7 +111,7 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
         optimised, windows, task.period, q_min, q_max, n_t=cd.time_intervals, n_spring=cd.spring_intervals,
         lam_nonlinear=cd.lambda_nonlinear, n_gauss=cd.gauss_points, maxiter=cd.max_iterations, ftol=cd.tolerance,
         progress=progress("outer optimisation (multi-start SQP)"),
-        periodic=task.periodic, v_max=v_max, sprung=None if rs.sprung.all() else rs.sprung,
+        periodic=task.periodic, v_max=v_max, sprung=None if ts.sprung.all() else ts.sprung,
     )  # fmt: skip
     comp = designs.physical(comp_opt, scale) if joule else comp_opt
     j = cd.sweep_joint - 1
@@ -304,7 +151,7 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     ]
     tables["reproduction"] = reproduction_table(rows)
     notes = _codesign_notes(comp, rs, cd)
-    checks = _checks(comp, robot, ("nonlinear", "optimal"), constrained, co, rs.effort)
+    checks = _checks(comp, robot, ("nonlinear", "optimal"), constrained, co, ts.effort)
     if joule:
         metrics += [Metric(f"objective_{r.design}_{r.trajectory}", float(r.objective), "J",
                            "copper loss per cycle the design minimised (codesign.objective: joule), sum R/(k_t n)^2 int u^2 dt")
@@ -385,11 +232,12 @@ def _checks(comp, robot, design: tuple[str, str], constrained, co, effort: np.nd
     return checks
 
 
-def _codesign_tables(comp, rs: RobotSetup, sweep, constrained, co, windows, task, paper) -> dict[str, Table]:
-    robot, ratio = rs.robot, rs.transmission
+def _codesign_tables(comp, rs: _Setup, sweep, constrained, co, windows, task, paper) -> dict[str, Table]:
+    robot, ts = rs.robot, rs.task
+    ratio = ts.transmission
     types = robot.joint_types
-    sprung_types = [t for t, s in zip(types, rs.sprung, strict=True) if s]
-    sprung_numbers = [i + 1 for i in range(robot.n) if rs.sprung[i]]
+    sprung_types = [t for t, s in zip(types, ts.sprung, strict=True) if s]
+    sprung_numbers = [i + 1 for i in range(robot.n) if ts.sprung[i]]
     col = lambda q: column_unit(q, types)  # noqa: E731 (a column over every joint)
     scol = lambda q: column_unit(q, sprung_types)  # noqa: E731 (a column over the sprung joints)
     traj, springs, nodes, table2 = [], [], [], []
@@ -402,7 +250,7 @@ def _codesign_tables(comp, rs: RobotSetup, sweep, constrained, co, windows, task
                 "qdd": r.qdd[:, i], "u0": r.u0[:, i], "w": w_i, "u": r.u[:, i], "u_motor": r.u[:, i] / ratio[i],
                 "w_motor": w_i / ratio[i], "weight": r.weights,
             }))  # fmt: skip
-            if rs.sprung[i]:
+            if ts.sprung[i]:
                 springs.append(pd.DataFrame({
                     "design": r.design, "trajectory": r.trajectory, "joint": i + 1, "q": r.q_profile[i], "w": r.w_profile[i],
                     "stiffness": r.stiffness_profile[i], "w_motor": r.w_profile[i] / ratio[i],
@@ -434,7 +282,7 @@ def _codesign_tables(comp, rs: RobotSetup, sweep, constrained, co, windows, task
                 )
             )
         Y = np.asarray(r.Y, float).reshape(robot.n, -1) if np.size(r.Y) else np.zeros((robot.n, 0))
-        for i in np.flatnonzero(rs.sprung):  # an unsprung joint has no spring parameters (its y_i = 0)
+        for i in np.flatnonzero(ts.sprung):  # an unsprung joint has no spring parameters (its y_i = 0)
             nodes.append(
                 pd.DataFrame(
                     {
@@ -576,14 +424,9 @@ def _codesign_tables(comp, rs: RobotSetup, sweep, constrained, co, windows, task
             },
             "Fig. 7: the constrained points, active or not",
         )
-    fk = robot.forward_kinematics(rs.q_bar)
-    rows = []
-    for k, w in enumerate(task.waypoints):
-        kind = "position" if w.position is not None else "pose" if w.pose is not None else "joints"
-        p = w.position if w.position is not None else w.pose.position if w.pose is not None else fk[k]
-        rows.append({"name": w.name, "kind": kind, "t1": w.t[0], "t2": w.t[1], "x": float(p[0]), "y": float(p[1]), "z": float(p[2])})
     tables["waypoints"] = Table(
-        pd.DataFrame(rows),
+        pd.DataFrame({"name": list(ts.waypoint_names), "kind": list(ts.kinds), "t1": ts.t1, "t2": ts.t2,
+                      "x": ts.xyz[:, 0], "y": ts.xyz[:, 1], "z": ts.xyz[:, 2]}),
         {"name": "", "kind": "position|pose|joints", "t1": "s", "t2": "s", "x": "m", "y": "m", "z": "m"},
         "Table 1: stop windows; x, y, z the end effector there (the target, or the forward kinematics of joint-space waypoints)",
     )
@@ -593,13 +436,13 @@ def _codesign_tables(comp, rs: RobotSetup, sweep, constrained, co, windows, task
                 "joint": np.arange(1, robot.n + 1),
                 "name": list(robot.joint_names),
                 "type": list(robot.joint_types),
-                "sprung": rs.sprung,
+                "sprung": ts.sprung,
                 "q_min": comp.q_min,
                 "q_max": comp.q_max,
                 "v_max": np.full(robot.n, np.inf) if comp.v_max is None else comp.v_max,
-                "v_max_source": rs.v_source,
-                "effort_max": rs.effort,
-                "effort_source": rs.effort_source,
+                "v_max_source": ts.v_source,
+                "effort_max": ts.effort,
+                "effort_source": ts.effort_source,
                 "transmission": ratio,
             }
         ),
@@ -728,21 +571,20 @@ def _constrained_metrics(c, kind: str, where: str, types) -> list[Metric]:
     ]
 
 
-def _codesign_notes(comp, rs: RobotSetup, cd) -> list[str]:
-    names, types = rs.robot.joint_names, rs.robot.joint_types
+def _codesign_notes(comp, rs: _Setup, cd) -> list[str]:
+    types = rs.robot.joint_types
     rng = listing([f"[{a:.3g}, {b:.3g}]" for a, b in zip(rs.q_min, rs.q_max, strict=True)], [unit("position", t) for t in types])
     src = "the URDF joint limits" if cd.spring_range == "joint_limits" else "the spec"
     best = comp.get("optimal", "nonlinear")
     if comp.v_max is None:
         speed = "No joint velocity limit (robot.velocity_limit: none)."
     else:
-        vsrc = "the URDF" if rs.v_source == "urdf" else "the spec"
+        vsrc = "the URDF" if rs.task.v_source == "urdf" else "the spec"
         speed = (
             f"Joint velocity limits (3) from {vsrc}: {listing([f'{v:.3g}' for v in comp.v_max], [unit('velocity', t) for t in types])}, "
             "imposed on the optimised "
             "trajectories for all t (Bernstein control points of qd); the initial trajectory is the task's, as given."
         )
-    springs = "every joint" if rs.sprung.all() else ", ".join(n for n, s in zip(names, rs.sprung, strict=True) if s) + " only"
     abandoned = {r.design: r.abandoned for r in comp.results if r.trajectory == "optimal" and r.abandoned}
     gave_up = [] if not abandoned else [
         f"Multi-start: {sum(abandoned.values())} start(s) given up before converging "
@@ -751,7 +593,6 @@ def _codesign_notes(comp, rs: RobotSetup, cd) -> list[str]:
         "optimum is its best start."
     ]
     return [
-        f"Robot: {rs.robot.n} joints ({', '.join(names)}); parallel springs on {springs} (robot.springs). Waypoints: {rs.ik_rule}.",
         f"Spring ranges from {src}: {rng}; the same ranges bound the trajectory, so C*(X) stays smooth (fixed spring nodes).",
         speed,
         f"N_t = {cd.time_intervals}, N = {cd.spring_intervals}, lambda = {cd.lambda_nonlinear:g} "
@@ -763,60 +604,25 @@ def _codesign_notes(comp, rs: RobotSetup, cd) -> list[str]:
     ]
 
 
-def _speed_needed(spec: Spec, q_bar: Any, v_max: Any, types) -> list[tuple[str, str]]:
-    """Stop-to-stop moves the velocity limits (3) make impossible: say which.
-
-    The waypoints are in time order, the first window starts at 0 and the last ends at T, so the
-    moves are between consecutive windows. The optimiser bounds the Bernstein points of qd on every
-    interval (hermite_traj.velocity_constraint_matrix); from rest to rest over a gap of m intervals of
-    dt = T / N_t a joint can then move at most v_max (gap - 2 dt / 3): dt v_max on each interior
-    interval and 2/3 of it on the first and the last, whose end slope is zero (tight: a trajectory at
-    the bound on every control point reaches it). A larger move has no feasible trajectory.
-    """
-    dt = spec.task.period / spec.codesign.time_intervals
-    pu, vu = [unit("position", t) for t in types], [unit("velocity", t) for t in types]
-    windows = list(zip(spec.task.waypoints, q_bar, strict=True))
-    problems = []
-    for (wa, qa), (wb, qb) in zip(windows, windows[1:], strict=False):
-        gap = wb.t[0] - wa.t[1]
-        if gap <= 0 or not (wa.stop and wb.stop):  # adjacent windows share a node; a via point need not start from rest
-            continue
-        reach = gap - 2.0 * dt / 3.0
-        for i in range(len(qa)):
-            move = abs(float(qb[i] - qa[i]))
-            need = move / reach
-            if need > v_max[i] * (1 + 1e-9):
-                problems.append(
-                    (
-                        "robot.velocity_limit",
-                        f"joint {i + 1} must move {move:.4g} {pu[i]} from {wa.name} to {wb.name} in {gap:.4g} s, which needs at least "
-                        f"{need:.4g} {vu[i]} at N_t = {spec.codesign.time_intervals} (move / (gap - 2 dt/3)); its limit is {v_max[i]:.4g} {vu[i]}",
-                    )
-                )
-    return problems
-
-
 def check(spec: Spec) -> list[tuple[str, str]]:
-    """Load the robot and solve the task's inverse kinematics now, so a bad URDF, an unreachable
-    waypoint, joint names or counts that do not fit the robot, stop windows the trajectory cannot hold
-    (a jump between adjacent windows, periodic ends that differ: the stage's own `parameterize` says so),
-    or a task too fast for the velocity limits (3) are spec errors (exit 2) before any run folder exists.
-    Runs on every spec that parses as a model, also when the parse found problems between fields; the
-    trajectory's own checks need every window edge on a node time (the parse reports those that are not)."""
+    """What of the codesign section does not fit the robot (codesign_problems), before anything runs. The robot, its
+    joints and the task are the task stage's to check: when they have a problem this says nothing more."""
     if spec.robot is None or spec.robot.urdf_xml is None or spec.task is None or spec.codesign is None:
         return []
-    rs, problems = robot_setup(spec)
-    if problems or window_edges_off_grid(spec):
-        return problems
-    from pnsa_cli.trajectory.hermite_traj import parameterize, time_grid
+    robot, problems = load_robot(spec)
+    if robot is None:
+        return []
+    fields, problems = resolve_joints(spec, robot)
+    if problems:
+        return []
+    return codesign_problems(spec, _joints_only(fields))
 
-    cd = spec.codesign
-    windows = stop_windows(spec, rs.q_bar)
-    try:
-        parameterize(rs.robot.n, time_grid(spec.task.period, cd.time_intervals, cd.gauss_points), windows, spec.task.periodic)
-    except ValueError as exc:
-        return [("task.waypoints", str(exc))]
-    return [] if rs.v_max is None else _speed_needed(spec, rs.q_bar, rs.v_max, rs.robot.joint_types)
+
+def _joints_only(fields: dict) -> TaskSetup:
+    """A TaskSetup of the joints alone (no waypoints), for the checks that need no inverse kinematics."""
+    empty = np.zeros(0)
+    return TaskSetup(**fields, waypoint_names=(), kinds=(), t1=empty, t2=empty, stop=np.zeros(0, bool), xyz=np.zeros((0, 3)),
+                     q_bar=np.zeros((0, len(fields["names"]))), ik_rules=())  # fmt: skip
 
 
 STAGE = Stage(
@@ -825,7 +631,7 @@ STAGE = Stage(
     figures="pnsa_cli.report.figures.codesign",
     section="codesign",
     reads=("robot", "task", "codesign"),
-    needs=(),
+    needs=("task",),
     tables=("trajectory", "springs", "nodes", "table2", "lambda_sweep", "waypoints", "path", "limits", "joint_range", "reproduction"),
     requires=("robot", "task"),
     check=check,

@@ -26,6 +26,12 @@ def joint_types(codesign_output: StageOutput) -> list[str]:
     return [str(t) for t in limits["type"]]
 
 
+def range_bounds(codesign_output: StageOutput) -> tuple[np.ndarray, np.ndarray]:
+    """(q_min, q_max) (n,) of joints 1..n: the spring ranges that bound the co-designed trajectories (3), from limits."""
+    limits = codesign_output.tables["limits"].frame.sort_values("joint")
+    return limits["q_min"].to_numpy(float), limits["q_max"].to_numpy(float)
+
+
 def spring_nodes(codesign_output: StageOutput, design: str, trajectory: str, joint: int):
     """(Y_i, q_min, q_max, N) of one co-designed spring, from the nodes and springs tables."""
     nodes = codesign_output.tables["nodes"].frame

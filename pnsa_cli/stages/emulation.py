@@ -40,9 +40,17 @@ from pnsa_cli.papers import braun2018
 from pnsa_cli.results import Check, Metric, StageOutput, Table
 from pnsa_cli.spec import Spec
 from pnsa_cli.stages.actuator import calibrated_params
-from pnsa_cli.stages.codesign import codesign_robot, stop_windows
-from pnsa_cli.stages.codesigned import joint_samples, joint_type_of, spring_function, sprung_joint_names, sprung_joints, trajectory_nodes
+from pnsa_cli.stages.codesigned import (
+    joint_samples,
+    joint_type_of,
+    range_bounds,
+    spring_function,
+    sprung_joint_names,
+    sprung_joints,
+    trajectory_nodes,
+)
 from pnsa_cli.stages.common import Stage
+from pnsa_cli.stages.task import TaskSetup, robot_of
 from pnsa_cli.tolerances import EMU_EXACT_CHECK_POINTS, EMU_EXACT_CHECK_RTOL, EMU_LIMIT_RTOL, EMU_MAP_MARGIN
 from pnsa_cli.trajectory.cost import TrajectoryCost
 from pnsa_cli.trajectory.designs import spring_options
@@ -170,7 +178,7 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     tick(3, 3)
     co = None
     if em.co_optimise:
-        co = _cooptimise(spec, s, schedule, spline, exact, opt, emu, inputs["codesign"],
+        co = _cooptimise(spec, s, schedule, spline, exact, opt, emu, inputs,
                          progress("slider law and trajectory co-optimised"))  # fmt: skip
     a, b = best_affine_spring(s.law)
     target = s.w(s.law.q_j)
@@ -216,19 +224,20 @@ def _others_c11(codesign_output: StageOutput, design: str, trajectory: str, join
 
 
 def _cooptimise(spec: Spec, s: _Setup, schedule: SpringSchedule, spline: TorqueMap, exact: ExactComposite,
-                opt: ProgrammableResult, emu: TaskEvaluation, codesign_output: StageOutput, tick) -> _CoDesign:
+                opt: ProgrammableResult, emu: TaskEvaluation, inputs: dict[str, StageOutput], tick) -> _CoDesign:
     """The slider law and the robot's trajectory optimised together (emulation/cooptimise.py), from the co-design's
     trajectory and the fixed-trajectory optimum, on the co-design's grid, windows, ranges and speed limits; the
     other joints keep the kind of spring the emulation delivers, refitted at every trajectory."""
     em, cd, task = spec.emulation, spec.codesign, spec.task
-    rs = codesign_robot(spec)
-    robot, e, tr = rs.robot, s.joint - 1, s.transmission
-    windows = stop_windows(spec, rs.q_bar)
+    ts, codesign_output = TaskSetup.read(inputs["task"]), inputs["codesign"]
+    robot, e, tr = robot_of(spec), s.joint - 1, s.transmission
+    q_min, q_max = range_bounds(codesign_output)
+    windows = ts.windows()
     grid = time_grid(task.period, cd.time_intervals, cd.gauss_points)
     par = parameterize(robot.n, grid, windows, periodic=task.periodic)
-    others = rs.sprung.copy()
+    others = ts.sprung.copy()
     others[e] = False
-    springs = spring_options(em.design, rs.q_min, rs.q_max, cd.spring_intervals, cd.lambda_nonlinear, sprung=others) if others.any() else None
+    springs = spring_options(em.design, q_min, q_max, cd.spring_intervals, cd.lambda_nonlinear, sprung=others) if others.any() else None
     cost = TrajectoryCost(robot, grid, springs)
     X0 = trajectory_nodes(codesign_output, em.design, em.trajectory)
     # q_m^s(t): the fixed-spring schedule along the co-design's trajectory, a fixed function of time
@@ -237,7 +246,7 @@ def _cooptimise(spec: Spec, s: _Setup, schedule: SpringSchedule, spline: TorqueM
         return SliderLaw(schedule.q_m_at(q), schedule.slope_at(q) * qd, opt.n_intervals, opt.t0, opt.period)
 
     law_q_m = base_law(cost.evaluate(X0, gradient=False))
-    A, b = trajectory_constraints(par, rs.q_min, rs.q_max, rs.v_max)
+    A, b = trajectory_constraints(par, q_min, q_max, ts.v_max)
     # the emulated joint stays on the torque map (PNSA angles mapped back to the joint)
     qa, qb = np.sort(np.array([spline.q[0], spline.q[-1]]) / tr.n_t + tr.q_j0)
     lo, hi = np.full(robot.n, -np.inf), np.full(robot.n, np.inf)
@@ -689,7 +698,7 @@ STAGE = Stage(
         # emulation.co_optimise runs the co-design's outer loop again (its upstream key covers these too)
         "codesign", "task", "robot",
     ),
-    needs=("calibration", "codesign"),
+    needs=("calibration", "task", "codesign"),
     tables=("schedule", "nodes", "comparison"),
     requires=("actuator", "mechanism", "robot", "task", "codesign"),
     check=check,

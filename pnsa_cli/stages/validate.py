@@ -19,6 +19,8 @@ from pnsa_cli.results import Check, Metric, StageOutput, Table
 from pnsa_cli.spec import Spec
 from pnsa_cli.stages.codesigned import joint_types, spring_nodes, sprung_joints
 from pnsa_cli.stages.common import Stage
+from pnsa_cli.stages.drives import resolve_drives
+from pnsa_cli.stages.task import per_joint, robot_of
 from pnsa_cli.units import column_unit
 from pnsa_cli.units import per_joint as units_by_joint
 
@@ -64,10 +66,9 @@ def bandwidth(v, period: float) -> float:
 def _gains(v, robot, q_mean: np.ndarray, armature: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarray]:
     """kp, kd per joint: the spec's, or a PD loop of the bandwidth on the mass matrix's diagonal (rotors included) at the
     mean posture."""
-    from pnsa_cli.stages.codesign import per_joint
-
     if v.kp is not None:
-        return per_joint(v.kp, robot, "validate.kp", None)[0], per_joint(v.kd, robot, "validate.kd", None)[0]
+        names = list(robot.joint_names)
+        return per_joint(v.kp, names, "validate.kp", None)[0], per_joint(v.kd, names, "validate.kd", None)[0]
     import pinocchio as pin
 
     A = np.diag(pin.crba(robot.model, robot.model.createData(), q_mean)).copy() + armature
@@ -88,12 +89,10 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     """Each design in MuJoCo: nominal and under the Monte Carlo's perturbations; tracking, torque, C and energy."""
     from pnsa_cli.robot.drivetrain import reflected_inertia
     from pnsa_cli.simulation.mujoco_sim import MujocoRobot, Perturbation, PerturbationRanges
-    from pnsa_cli.stages.codesign import codesign_robot
-
     v, up, cd = spec.validate, inputs["codesign"], spec.codesign
-    rs = codesign_robot(spec)
-    robot, n, T = rs.robot, rs.robot.n, float(spec.task.period)
-    drives = rs.drives
+    robot = robot_of(spec)
+    n, T = robot.n, float(spec.task.period)
+    drives = resolve_drives(spec.robot.drives, list(robot.joint_names))[0]
     joule = cd.objective == "joule"
     # The built robot has its rotors: their reflected inertia n^2 J_m is in the simulated dynamics whenever drives are
     # given. A design that left it out (objective effort) gets it in its feedforward, as a controller that knows its

@@ -32,6 +32,14 @@ def edited_analytic(spec, inputs, progress):
     return analytic.run(spec, inputs, progress)
 
 
+def undeclared_read(spec, inputs, progress):
+    """The real analytic stage after reading a value outside its `reads` (the calibration's targets)."""
+    from pnsa_cli.stages import analytic
+
+    spec.calibration.targets  # noqa: B018 (the read is the point)
+    return analytic.run(spec, inputs, progress)
+
+
 def with_analytic(**changes) -> tuple:
     return tuple(dataclasses.replace(s, **changes) if s.name == "analytic" else s for s in graph.STAGES)
 
@@ -41,3 +49,4 @@ BOOM_FIGURES = with_analytic(figures="tests.pipeline.boom_figures")
 BOOM_BUG = with_analytic(run=boom_bug)
 INTERRUPTED = with_analytic(run=interrupted)
 EDITED_ANALYTIC = with_analytic(run=edited_analytic)
+UNDECLARED_READ = with_analytic(run=undeclared_read)

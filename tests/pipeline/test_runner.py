@@ -114,7 +114,9 @@ def test_explain_prints_a_hash_of_the_urdf_never_its_text(tmp_path):
     printed = r.stdout + r.stderr
     assert "<robot" not in printed and "<?xml" not in printed and "inertia" not in printed
     run_dir = Path(r.out_lines[-1].rsplit(" -> ", 1)[1].strip())
-    assert manifest(run_dir)["stages"]["codesign"]["explain"] == why  # and the manifest (the report's Stages table)
+    stages = manifest(run_dir)["stages"]  # and the manifest (the report's Stages table)
+    assert stages["task"]["explain"] == why
+    assert stages["codesign"]["explain"] == f"{why}; upstream stage(s) changed: task"
 
 
 def test_an_edited_stage_module_reruns_only_that_stage_and_explain_says_why(tmp_path, paper_runs):

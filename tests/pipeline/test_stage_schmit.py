@@ -337,7 +337,7 @@ def test_spool_figures_exist(run):
 
 def test_rerun_of_the_same_spec_is_all_cache_hits_with_identical_tables(run):
     first, second = run.manifest(run.first), run.manifest(run.second)
-    assert set(first["stages"]) == set(second["stages"]) == {"codesign", "spool"}
+    assert set(first["stages"]) == set(second["stages"]) == {"task", "codesign", "spool"}
     assert all(s["cache"] == "miss" for s in first["stages"].values())
     assert all(s["cache"] == "hit" for s in second["stages"].values())
     assert second["tables"] == first["tables"]

@@ -19,7 +19,7 @@ from pnsa_cli.report.figures.common import SINGLE, draw_single, zoom_if_wide
 from pnsa_cli.results import Metric, StageOutput, Table
 from tests.report import figcheck
 
-STAGES = {"braun": ("calibration", "analytic", "mechanism", "dynamics"), "schmit": ("codesign", "spool")}
+STAGES = {"braun": ("calibration", "analytic", "mechanism", "dynamics"), "schmit": ("task", "codesign", "spool")}
 
 # The paper figure each reproduced figure names in its title.
 PAPER_FIGURES = {
@@ -47,6 +47,7 @@ EXPECTED = {
     "mechanism": {"fig5c_positive_mechanism", "fig6c_cam_mechanism", "composite_family", "stiffness_at_origin", "bifurcation",
                   "motor_force", "datasheet"},
     "dynamics": {"step_responses", "sea_stability", "fig7_stance", "fig8_swing"},
+    "task": {"task_waypoints"},
     "codesign": {"fig3_trajectories", "fig4_path", "fig5_springs_torques", "fig6_lambda", "fig7_constrained", "table2"},
     "spool": {"spool_yaw", "spool_shoulder", "spool_elbow"},
 }

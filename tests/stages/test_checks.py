@@ -38,7 +38,7 @@ def stage_outputs(data: dict, changes: dict | None = None) -> dict:
     spec = validate(point_data(data, SPECS))
     outputs = {}
     for stage in graph.select(spec):
-        outputs[stage.name] = stage.run(spec, {n: outputs[n] for n in stage.needs}, lambda d: lambda a, b: None)
+        outputs[stage.name] = graph.run_stage(stage, spec, outputs, lambda d: lambda a, b: None)
     return outputs
 
 

@@ -132,11 +132,11 @@ def test_no_spring_design_does_not_depend_on_which_joints_carry_springs():
 
 def _ik_note(path, *overrides: str) -> str:
     from pnsa_cli.pipeline.load import load_spec
-    from pnsa_cli.stages.codesign import robot_setup
+    from pnsa_cli.stages.task import resolve
 
-    setup, problems = robot_setup(load_spec(path, list(overrides)))
+    setup, _, problems = resolve(load_spec(path, list(overrides)))
     assert not problems, problems
-    return setup.ik_rule
+    return "; ".join(setup.ik_rules)
 
 
 def test_ik_note_is_one_true_sentence_per_rule():

@@ -48,5 +48,7 @@ def judged_calibration(spec, inputs, progress):
 
 
 DOUBLES = {"analytic": judged_analytic, "calibration": judged_calibration}
-STAGES = tuple(dataclasses.replace(s, run=DOUBLES[s.name]) if s.name in DOUBLES else s for s in graph.STAGES)
+READS = {"analytic": ("actuator.cam.k_c",)}  # what a double reads beyond its stage (a run sees only its reads)
+STAGES = tuple(dataclasses.replace(s, run=DOUBLES[s.name], reads=(*s.reads, *READS.get(s.name, ()))) if s.name in DOUBLES else s
+               for s in graph.STAGES)  # fmt: skip
 

@@ -23,4 +23,4 @@ def analytic_writing_a(spec, inputs, progress):
     return output
 
 
-STAGES = tuple(dataclasses.replace(s, run=analytic_writing_a) if s.name == "analytic" else s for s in JUDGED)
+STAGES = tuple(dataclasses.replace(s, run=analytic_writing_a, reads=(*s.reads, "actuator.a")) if s.name == "analytic" else s for s in JUDGED)
