@@ -6,7 +6,7 @@ PNSA    := $(VENV)/bin/pnsa
 STAMP   := $(VENV)/.installed
 OUT     ?= runs
 
-.PHONY: install test test-fast reproduce-paper examples bench lint schema chromium browser screenshots clean
+.PHONY: install test test-fast fuzz reproduce-paper examples bench lint schema chromium browser screenshots clean
 
 install: $(STAMP)
 
@@ -26,6 +26,14 @@ test: install
 # what counts as slow); under 90 s on 2 cores. `make test` runs both tiers.
 test-fast: install
 	PYTHONDONTWRITEBYTECODE= $(PY) -m pytest -n 2 -q -m "not slow"
+
+# Generated designs in the hundreds (tests/generated, issue 22): FUZZ_EXAMPLES designs of up to 7 joints through every
+# stage combination, a tenth as many again with figures, shrunk to a minimal design on failure; prints how many
+# ran and how long they took. `make test` runs the fast tier (a few dozen small designs) only.
+FUZZ_EXAMPLES ?= 300
+fuzz: install
+	@start=$$(date +%s); PYTHONDONTWRITEBYTECODE= PNSA_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(PY) -m pytest -q \
+	  tests/generated -m fuzz; status=$$?; echo "make fuzz: FUZZ_EXAMPLES=$(FUZZ_EXAMPLES), $$(( $$(date +%s) - start )) s"; exit $$status
 
 reproduce-paper: install
 	$(PNSA) reproduce specs/paper --out $(OUT)

@@ -1,0 +1,1 @@
+"""Generated designs (issue 22): hypothesis strategies of valid specs, their property, and mutations into invalid ones."""
