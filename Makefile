@@ -28,11 +28,12 @@ test-fast: install
 	PYTHONDONTWRITEBYTECODE= $(PY) -m pytest -n 2 -q -m "not slow"
 
 # Generated designs in the hundreds (tests/generated, issue 22): FUZZ_EXAMPLES designs of up to 7 joints through every
-# stage combination, a tenth as many again with figures, shrunk to a minimal design on failure; prints how many
-# ran and how long they took. `make test` runs the fast tier (a few dozen small designs) only.
+# stage combination and a tenth as many again with figures; prints how many ran and how long they took, and the
+# distinct failures with a kept design of each (FUZZ_SHRINK=1: stop at the first failure and shrink it to a minimal
+# design instead). `make test` runs the fast tier (a few dozen small designs) only.
 FUZZ_EXAMPLES ?= 300
 fuzz: install
-	@start=$$(date +%s); PYTHONDONTWRITEBYTECODE= PNSA_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(PY) -m pytest -q \
+	@start=$$(date +%s); PYTHONDONTWRITEBYTECODE= PNSA_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) PNSA_FUZZ_SHRINK=$(FUZZ_SHRINK) $(PY) -m pytest -q \
 	  tests/generated -m fuzz; status=$$?; echo "make fuzz: FUZZ_EXAMPLES=$(FUZZ_EXAMPLES), $$(( $$(date +%s) - start )) s"; exit $$status
 
 reproduce-paper: install

@@ -290,7 +290,7 @@ def robots(draw, min_joints: int = 1, max_joints: int = 7, kinds: tuple[str, ...
     bs.append(draw(bodies("base_link", massless=draw(st.booleans()))))
     parent = "base_link"
     for i, kind in enumerate(chosen):
-        if draw(st.integers(0, 3)) == 0:  # a fixed bracket (Pinocchio merges its inertia into the link before it)
+        if draw(st.integers(0, 3)) == 3:  # a fixed bracket (Pinocchio merges its inertia into the link before it)
             bracket = draw(bodies(f"bracket{i + 1}", massless=draw(st.booleans())))
             bs.append(bracket)
             js.append(Joint(f"bracket{i + 1}_mount", "fixed", parent, bracket.name, draw(triples(-0.3, 0.3)), draw(triples(-math.pi, math.pi))))

@@ -22,9 +22,12 @@ knows and what its own Pinocchio model of the URDF text computes. Tolerances, an
   (the tolerance each check states in its stage module: 1e-9 rad of joint range, 1e-6 of a velocity limit, ...).
 - units by joint type: `assert_joint_units`, the one place that states the contract.
 
-Two tiers: `test_generated_designs` runs FAST_EXAMPLES small designs (<= 3 joints) without shrinking (make test
-stays bounded); with PNSA_FUZZ_EXAMPLES=N (make fuzz) the `fuzz`-marked tests run N designs of up to 7 joints,
-every stage combination, with hypothesis' shrinking, so a failure prints its minimal design.
+Two tiers. The fast tier (part of make test) runs FAST_EXAMPLES small designs (<= 2 joints, codesign and spool), two
+with the emulation, three through a fresh interpreter, without shrinking, so it stops at its first failure and
+prints that design (spec and URDF; the folder it keeps is named in the message). With PNSA_FUZZ_EXAMPLES=N (make
+fuzz) the `fuzz`-marked tests run N designs of up to 7 joints through every stage combination and N/10 with
+figures; they run every example, and fail with a table of the distinct failures and a kept design of each
+(PNSA_FUZZ_SHRINK=1: hypothesis' own run instead, which stops at the first failure and shrinks it).
 """
 
 from __future__ import annotations
@@ -70,7 +73,6 @@ METRIC_RTOL = 1e-9
 
 common = dict(deadline=None, derandomize=True, database=None, suppress_health_check=list(HealthCheck), print_blob=False)
 FAST = settings(max_examples=FAST_EXAMPLES, phases=(Phase.explicit, Phase.generate), **common)
-FUZZ = settings(max_examples=max(FUZZ_EXAMPLES, 1), **common)
 fuzz = pytest.mark.fuzz
 
 
@@ -487,7 +489,12 @@ def _one(design, tmp: Path, *, figures: bool = False, fresh_process: bool = Fals
         if outcome.code != 0:
             raise run_failed(outcome)
         assert len(outcome.run_dirs) == 1, outcome.run_dirs
-        check_run(design.spec, design.urdf, outcome.run_dirs[0])
+        try:
+            check_run(design.spec, design.urdf, outcome.run_dirs[0])
+        except AssertionError:
+            raise
+        except Exception as exc:  # a table or check the property needs is missing or malformed
+            raise AssertionError(f"reading the run back raised {type(exc).__name__}: {exc}") from exc
         assert not outcome.runtime_warnings, "NaN or inf arithmetic while running: " + "; ".join(sorted(set(outcome.runtime_warnings)))
     except AssertionError as exc:  # keep the design (spec.yaml, robot.urdf) where the message says
         kept = tmp.parent / "failed" / f"{len(list((tmp.parent / 'failed').glob('*'))) if (tmp.parent / 'failed').exists() else 0:03d}"
@@ -506,11 +513,23 @@ def _scratch(tmp_path_factory, name: str):
 
 
 def test_generated_designs(tmp_path_factory):
-    """The fast tier: small designs (1-3 joints, 2-4 waypoints, no co-optimisation), every stage combination."""
+    """The fast tier: FAST_EXAMPLES small designs (1-2 joints, 2-3 waypoints), codesign alone or with the spool."""
     with _scratch(tmp_path_factory, "designs") as root:
 
         @FAST
-        @given(designs(max_joints=3, max_waypoints=4, co_optimise=False))
+        @given(designs(max_joints=2, max_waypoints=3, stage_sets=(("codesign",), ("codesign", "spool")), co_optimise=False))
+        def prop(design):
+            _one(design, root / "d", tally="fast")
+
+        prop()
+
+
+def test_generated_emulation_designs(tmp_path_factory):
+    """The fast tier's emulation: two small designs with the paper PNSA or one around it (2-5 s each)."""
+    with _scratch(tmp_path_factory, "emulation") as root:
+
+        @settings(max_examples=2, phases=(Phase.generate,), **common)
+        @given(designs(max_joints=2, max_waypoints=3, stage_sets=(("codesign", "emulation"),), co_optimise=False))
         def prop(design):
             _one(design, root / "d", tally="fast")
 
@@ -544,32 +563,50 @@ def test_pose_targets_on_robots_that_cannot_orient_freely(tmp_path_factory):
         prop()
 
 
+def _survey(strategy, examples: int, root: Path, tally: str, figures: bool = False) -> None:
+    """make fuzz: run every example (never stop at the first failure), tell the failures apart (pnsa's message, or
+    the property that failed, numbers left out), keep the first design of each kind, and fail with the table of kinds.
+    PNSA_FUZZ_SHRINK=1 instead lets hypothesis stop at the first failure and shrink it to a minimal design."""
+    if os.environ.get("PNSA_FUZZ_SHRINK"):
+        @settings(max_examples=examples, **common)
+        @given(strategy)
+        def shrunk(design):
+            _one(design, root / "d", tally=tally, figures=figures)
+
+        shrunk()
+        return
+    kinds: dict[str, list] = {}
+
+    @settings(max_examples=examples, phases=(Phase.generate,), **common)
+    @given(strategy)
+    def prop(design):
+        try:
+            _one(design, root / "d", tally=tally, figures=figures)
+        except AssertionError as exc:
+            if isinstance(exc, PnsaRunFailed):
+                kind = type(exc).__name__
+            else:
+                kind = "property: " + re.sub(r"[-+]?\d[\d.]*(e[-+]?\d+)?", "#", str(exc).splitlines()[0])[:110]
+            kept = next((n for n in getattr(exc, "__notes__", []) if n.startswith("design kept in")), "")
+            kinds.setdefault(kind, [0, kept, design.summary()])[0] += 1
+
+    prop()
+    assert not kinds, f"{sum(k[0] for k in kinds.values())} of {len(TALLY.get(tally, []))} designs failed, {len(kinds)} kinds:\n" + "\n".join(
+        f"{n:4d} x {kind}\n       first: {summary}; {kept}" for kind, (n, kept, summary) in sorted(kinds.items(), key=lambda kv: -kv[1][0]))
+
+
 @fuzz
 @pytest.mark.timeout(0)
 def test_fuzz_generated_designs(tmp_path_factory):
-    """make fuzz: PNSA_FUZZ_EXAMPLES designs of up to 7 joints and 5 waypoints, every stage combination, shrunk on failure."""
-    with _scratch(tmp_path_factory, "fuzz") as root:
-
-        @FUZZ
-        @given(designs())
-        def prop(design):
-            _one(design, root / "d", tally="fuzz")
-
-        prop()
+    """make fuzz: PNSA_FUZZ_EXAMPLES designs of up to 7 joints and 5 waypoints, every stage combination."""
+    _survey(designs(), FUZZ_EXAMPLES, tmp_path_factory.mktemp("fuzz"), "fuzz")
 
 
 @fuzz
 @pytest.mark.timeout(0)
 def test_fuzz_generated_designs_with_figures(tmp_path_factory):
     """make fuzz: a tenth as many designs again, with every figure drawn (a figure module may not fail on any robot)."""
-    with _scratch(tmp_path_factory, "figures") as root:
-
-        @settings(max_examples=max(FUZZ_EXAMPLES // 10, 1), **common)
-        @given(designs(max_joints=5, co_optimise=False))
-        def prop(design):
-            _one(design, root / "d", figures=True, tally="figures")
-
-        prop()
+    _survey(designs(max_joints=5, co_optimise=False), max(FUZZ_EXAMPLES // 10, 1), tmp_path_factory.mktemp("figures"), "figures", figures=True)
 
 
 # ----------------------------------------------------------------------------------------------- shrunk failures

@@ -322,3 +322,48 @@ def test_the_urdfdom_pattern_catches_urdfdoms_lines(capfd):
     pin.buildModelFromXML(base.urdf())
     err = capfd.readouterr().err
     assert err.strip() and all(URDFDOM.search(line) for line in err.splitlines() if line.strip()), err
+
+
+# ---- shrunk failures: tests/generated/regressions/invalid-*/ (README.md says what happens today)
+
+REGRESSIONS = Path(__file__).resolve().parent / "regressions"
+# folder -> (in the URDF?, the link, joint or spec field the line must name, words naming the field)
+INVALID = {
+    "invalid-mass-nan": (True, "forearm", ("mass",)),
+    "invalid-mass-negative": (True, "forearm", ("mass",)),
+    "invalid-mass-inf": (True, "forearm", ("mass",)),
+    "invalid-inertia-indefinite": (True, "forearm", ("inertia",)),
+    "invalid-inertia-triangle": (True, "forearm", ("inertia",)),
+    "invalid-inertia-negative-izz": (True, "forearm", ("inertia", "izz")),
+    "invalid-revolute-without-limit": (True, "elbow", ("limit",)),
+    "invalid-zero-axis": (True, "elbow", ("axis",)),
+    "invalid-tree": (True, "branch", ("chain", "tree", "branch")),
+    "invalid-floating-joint": (True, "shoulder", ("floating",)),
+    "invalid-mimic-joint": (True, "elbow", ("mimic",)),
+    "invalid-end-effector-frame-missing": (False, ("robot.end_effector",), ()),
+    "invalid-waypoint-beyond-spring-range": (False, ("codesign.spring_range", "task.waypoints.0.joints"), ()),
+}
+
+
+def test_every_invalid_regression_is_listed():
+    assert sorted(p.name for p in REGRESSIONS.glob("invalid-*")) == sorted(INVALID)
+
+
+@pytest.mark.parametrize("name", sorted(INVALID))
+def test_invalid_regression(name, tmp_path, capfd):
+    in_urdf, named, words = INVALID[name]
+    # under a name of its own, so that the spec field robot.urdf does not pass for the file's name
+    urdf_name = f"arm-{name}.urdf"
+    (tmp_path / "design").mkdir()
+    (tmp_path / "design" / urdf_name).write_text((REGRESSIONS / name / "robot.urdf").read_text())
+    data = yaml.safe_load((REGRESSIONS / name / "spec.yaml").read_text())
+    data["robot"]["urdf"] = urdf_name
+    spec, out = tmp_path / "design" / "spec.yaml", tmp_path / "runs"
+    spec.write_text(yaml.safe_dump(data, sort_keys=False))
+    mutation = Mutation(name, None, in_urdf)
+    for command in ("validate", "run"):
+        capfd.readouterr()
+        args = (command, spec) if command == "validate" else (command, spec, "--out", out, "-q", "--no-figures")
+        r = run_main(*args)
+        fd = capfd.readouterr()
+        assert_refused(command, r.code, r.stdout + fd.out, r.stderr + fd.err, out, urdf_name, mutation, named, words)
