@@ -479,7 +479,8 @@ def designs(
             else:
                 m = draw(floats(0.01, 0.1)) * span
                 ranges.append([float(max(lo[i], every_q[:, i].min() - m)), float(min(hi[i], every_q[:, i].max() + m))])
-    spans = np.array([b - a for a, b in ranges])
+    # the trajectory's range (3) is the spring range: the explicit pairs, or the URDF limits
+    spans = np.array([b - a for a, b in ranges]) if explicit else hi - lo
 
     # ---- velocity limits: 1.5 x the need of the largest move within the range over the tightest gap
     dt = period / n_t

@@ -1,0 +1,32 @@
+name: nonperiodic-ends-nearly-equal
+task:
+  period: 1.0
+  periodic: false
+  waypoints:
+  - name: p1
+    t:
+    - 0.0
+    - 0.0
+    joints:
+    - 0.5
+  - name: p2
+    t:
+    - 0.5
+    - 0.5
+    joints:
+    - 0.9
+  - name: p3
+    t:
+    - 1.0
+    - 1.0
+    joints:
+    - 0.5000001
+codesign:
+  time_intervals: 4
+  gauss_points: 2
+  spring_intervals: 2
+  max_iterations: 15
+  lambda_sweep: []
+robot:
+  urdf: robot.urdf
+  end_effector: end_effector
