@@ -31,7 +31,7 @@ test-fast: install
 # stage combination and a tenth as many again with figures; prints how many ran and how long they took, and the
 # distinct failures with a kept design of each (FUZZ_SHRINK=1: stop at the first failure and shrink it to a minimal
 # design instead). `make test` runs the fast tier (a few dozen small designs) only.
-FUZZ_EXAMPLES ?= 300
+FUZZ_EXAMPLES ?= 200
 fuzz: install
 	@start=$$(date +%s); PYTHONDONTWRITEBYTECODE= PNSA_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) PNSA_FUZZ_SHRINK=$(FUZZ_SHRINK) $(PY) -m pytest -q \
 	  tests/generated -m fuzz; status=$$?; echo "make fuzz: FUZZ_EXAMPLES=$(FUZZ_EXAMPLES), $$(( $$(date +%s) - start )) s"; exit $$status

@@ -118,7 +118,7 @@ def run_failed(outcome: Outcome) -> PnsaRunFailed:
     hypothesis reports each distinct pnsa error as a distinct bug (it tells failures apart by exception type)."""
     lines = [line for line in outcome.stderr.splitlines() if line.strip() and "Warning" not in line and not line.startswith("  ")]
     first = lines[0] if lines else "(no message)"
-    key = re.sub(r"'[^']*'|\"[^\"]*\"", "'…'", first)
+    key = re.sub(r"'[^'\s]*'", "'…'", first)
     key = re.sub(r"[-+]?\d[\d.]*(e[-+]?\d+)?", "#", key)[:120]
     name = f"exit {outcome.code}: {key}"
     cls = _KINDS.setdefault(name, type(name, (PnsaRunFailed,), {}))
@@ -352,6 +352,8 @@ def check_numbers(spec: dict, urdf: str, run_dir: Path) -> None:
         # the stop windows: samples inside them, and the window's nodes from nodes.parquet
         X = nodes[(nodes.design == d) & (nodes.trajectory == trj) & (nodes.vector == "X")].sort_values(["joint", "index"])
         X = X.value.to_numpy().reshape(n, -1)
+        if task.get("periodic", True):  # (2): the node at T is the node at 0, in value and slope
+            assert np.all(np.abs(X[:, -2:] - X[:, :2]) <= JOINT_HOLD_ATOL * (1 + np.abs(X[:, :2]))), f"{d}/{trj}: not periodic"
         for w in task["waypoints"]:
             t1, t2 = map(float, w["t"])
             k1, k2 = round(t1 / dt), round(t2 / dt)
