@@ -22,9 +22,9 @@ knows and what its own Pinocchio model of the URDF text computes. Tolerances, an
   (the tolerance each check states in its stage module: 1e-9 rad of joint range, 1e-6 of a velocity limit, ...).
 - units by joint type: `assert_joint_units`, the one place that states the contract.
 
-Two tiers. The fast tier (part of make test) runs FAST_EXAMPLES small designs (<= 2 joints, codesign and spool), two
-with the emulation, three through a fresh interpreter, without shrinking, so it stops at its first failure and
-prints that design (spec and URDF; the folder it keeps is named in the message). With PNSA_FUZZ_EXAMPLES=N (make
+Two tiers. The fast tier (make test-fast) runs FAST_EXAMPLES small designs (<= 2 joints, codesign and spool) without
+shrinking, so it stops at its first failure and prints that design (spec and URDF; the folder it keeps is named in
+the message); make test adds two with the emulation and three through a fresh interpreter (marked slow). With PNSA_FUZZ_EXAMPLES=N (make
 fuzz) the `fuzz`-marked tests run N designs of up to 7 joints through every stage combination and N/10 with
 figures; they run every example, and fail with a table of the distinct failures and a kept design of each
 (PNSA_FUZZ_SHRINK=1: hypothesis' own run instead, which stops at the first failure and shrinks it).
@@ -57,7 +57,7 @@ from tests.generated.strategies import EE, Body, Design, Joint, PinModel, RobotD
 
 HERE = Path(__file__).resolve().parent
 REGRESSIONS = HERE / "regressions"
-FAST_EXAMPLES = 24
+FAST_EXAMPLES = 10  # ~2 s each (pnsa's co-design of 6 designs ~1.8 s, the recomputation ~0.4 s): ~20 s
 FUZZ_EXAMPLES = int(os.environ.get("PNSA_FUZZ_EXAMPLES", "0") or 0)
 # What the fuzz tier ran, for the summary line `make fuzz` prints (tests/generated/conftest.py).
 TALLY: dict[str, list[float]] = {}
@@ -515,17 +515,18 @@ def _scratch(tmp_path_factory, name: str):
 
 
 def test_generated_designs(tmp_path_factory):
-    """The fast tier: FAST_EXAMPLES small designs (1-2 joints, 2-3 waypoints), codesign alone or with the spool."""
+    """The fast tier: FAST_EXAMPLES small designs (1-2 joints, 2-4 waypoints), codesign alone or with the spool."""
     with _scratch(tmp_path_factory, "designs") as root:
 
         @FAST
-        @given(designs(max_joints=2, max_waypoints=3, stage_sets=(("codesign",), ("codesign", "spool")), co_optimise=False))
+        @given(designs(max_joints=2, max_waypoints=4, stage_sets=(("codesign",), ("codesign", "spool")), co_optimise=False))
         def prop(design):
             _one(design, root / "d", tally="fast")
 
         prop()
 
 
+@pytest.mark.slow
 def test_generated_emulation_designs(tmp_path_factory):
     """The fast tier's emulation: two small designs with the paper PNSA or one around it (2-5 s each)."""
     with _scratch(tmp_path_factory, "emulation") as root:
@@ -538,6 +539,7 @@ def test_generated_emulation_designs(tmp_path_factory):
         prop()
 
 
+@pytest.mark.slow
 def test_generated_designs_through_a_fresh_interpreter(tmp_path_factory):
     """The real entry point (python -m pnsa_cli.cli) and its exit code, on a few codesign-only designs."""
     with _scratch(tmp_path_factory, "cli") as root:

@@ -283,6 +283,7 @@ def test_a_mutated_design_is_refused_in_one_line(mutation, tmp_path, capfd):
     prop()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mutation", [m for m in URDF_MUTATIONS if m.name in ("mass-nan", "revolute-without-limit")], ids=lambda m: m.name)
 def test_a_mutated_urdf_is_refused_by_a_fresh_interpreter(mutation, tmp_path):
     """The real entry point: urdfdom's C++ lines would reach the terminal from here."""
