@@ -412,10 +412,11 @@ def designs(
     n_t = draw(st.integers(4, 8))
     period = draw(floats(0.5, 4.0))
     periodic = True if "nonperiodic" in avoid else draw(st.booleans())
-    count = draw(st.integers(3 if "still" in avoid and periodic else 2, min(max_waypoints, n_t + 1 - ("all_fixed" in avoid))))
+    # a periodic task repeats its first waypoint last: 3 waypoints at least, so that it moves
+    count = draw(st.integers(3 if periodic else 2, max(3 if periodic else 2, min(max_waypoints, n_t + 1 - ("all_fixed" in avoid)))))
     windows = _layout(draw, n_t, count, free="all_fixed" in avoid)
     centre = np.array([draw(floats(a, b)) for a, b in zip(inner_lo, inner_hi, strict=True)])
-    spread = draw(floats(0.2 if "still" in avoid else 0.0, 1.0))
+    spread = draw(floats(0.2 if "still" in avoid else 0.05, 1.0))
     distinct = count - 1 if periodic else count
     configs = []
     for _ in range(distinct):
