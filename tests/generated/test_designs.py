@@ -49,7 +49,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 import yaml
-from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import HealthCheck, Phase, assume, given, settings
 
 from pnsa_cli import tolerances as tol
 from tests.conftest import run_main, run_subprocess
@@ -560,8 +560,7 @@ def test_pose_targets_on_robots_that_cannot_orient_freely(tmp_path_factory):
         @settings(max_examples=4, phases=(Phase.generate,), **common)
         @given(designs(max_joints=4, max_waypoints=3, stage_sets=(("codesign",),), co_optimise=False, pose_any_rank=True))
         def prop(design):
-            if not any("pose" in w for w in design.spec["task"]["waypoints"]):
-                return
+            assume(any("pose" in w for w in design.spec["task"]["waypoints"]))
             _one(design, root / "d")
 
         prop()
