@@ -6,7 +6,7 @@ PNSA    := $(VENV)/bin/pnsa
 STAMP   := $(VENV)/.installed
 OUT     ?= runs
 
-.PHONY: install test test-fast reproduce-paper examples bench lint schema chromium browser screenshots clean
+.PHONY: install test test-fast fuzz reproduce-paper examples bench lint schema chromium browser screenshots clean
 
 install: $(STAMP)
 
@@ -26,6 +26,15 @@ test: install
 # what counts as slow); under 90 s on 2 cores. `make test` runs both tiers.
 test-fast: install
 	PYTHONDONTWRITEBYTECODE= $(PY) -m pytest -n 2 -q -m "not slow"
+
+# Generated designs in the hundreds (tests/generated, issue 22): FUZZ_EXAMPLES designs of up to 7 joints through every
+# stage combination and a tenth as many again with figures; prints how many ran and how long they took, and the
+# distinct failures with a kept design of each (FUZZ_SHRINK=1: stop at the first failure and shrink it to a minimal
+# design instead). `make test` runs the fast tier (a few dozen small designs) only.
+FUZZ_EXAMPLES ?= 200
+fuzz: install
+	@start=$$(date +%s); PYTHONDONTWRITEBYTECODE= PNSA_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) PNSA_FUZZ_SHRINK=$(FUZZ_SHRINK) $(PY) -m pytest -q \
+	  tests/generated -m fuzz; status=$$?; echo "make fuzz: FUZZ_EXAMPLES=$(FUZZ_EXAMPLES), $$(( $$(date +%s) - start )) s"; exit $$status
 
 reproduce-paper: install
 	$(PNSA) reproduce specs/paper --out $(OUT)
