@@ -182,6 +182,10 @@ def _check_serial_chain(model: pin.Model, ee_frame: str) -> None:
         )
 
 
+class FrameMissing(ValueError):
+    """The URDF loads, but has no frame of the end effector's name."""
+
+
 class UrdfError(ValueError):
     """A URDF that describes no possible robot: one line per problem (urdf_check.urdf_problems)."""
 
@@ -249,7 +253,7 @@ class Robot:
             raise ValueError("robot has no movable joint")
         kinds = tuple(_joint_kind(model, j) for j in range(1, model.njoints))
         if not model.existFrame(ee_frame):
-            raise ValueError(f"robot has no frame named {ee_frame!r}; frames: {[f.name for f in model.frames]}")
+            raise FrameMissing(f"has no frame named {ee_frame!r}; frames: {[f.name for f in model.frames]}")
         _check_serial_chain(model, ee_frame)
         if "continuous" in kinds:
             model = _with_angle_coordinates(model)

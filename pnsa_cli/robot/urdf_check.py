@@ -73,10 +73,18 @@ def _origin_problems(element: ET.Element, where: str) -> list[str]:
 
 
 def _inertial_problems(link: ET.Element, name: str) -> list[str]:
+    """What is impossible about a link's <inertial>, as one line (one link, one problem to fix)."""
     inertial = link.find("inertial")
     if inertial is None:
         return []
     where = f"link '{name}' <inertial>"
+    out = _inertial_details(inertial, where)
+    if len(out) <= 1:
+        return out
+    return [f"{where}: " + "; ".join(o[len(where):].lstrip(": ") if o.startswith(where) else o for o in out)]
+
+
+def _inertial_details(inertial: ET.Element, where: str) -> list[str]:
     out = _origin_problems(inertial, where)
     mass = inertial.find("mass")
     if mass is None:

@@ -23,7 +23,7 @@ from pnsa_cli.robot.drivetrain import joule_weights, reflected_inertia
 from pnsa_cli.spec import Spec
 from pnsa_cli.stages.common import PaperValue, Stage, reproduction_table
 from pnsa_cli.stages.drives import drive_outputs, resolve_drives
-from pnsa_cli.stages.task import TaskSetup, load_robot, resolve_joints, robot_of
+from pnsa_cli.stages.task import TaskSetup, load_robot, resolve, resolve_joints, robot_of
 from pnsa_cli.units import column_unit, cost_unit, listing, mixed, unit
 from pnsa_cli.units import per_joint as units_by_joint
 
@@ -615,7 +615,22 @@ def check(spec: Spec) -> list[tuple[str, str]]:
     fields, problems = resolve_joints(spec, robot)
     if problems:
         return []
-    return codesign_problems(spec, _joints_only(fields))
+    problems = codesign_problems(spec, _joints_only(fields))
+    if problems or spec.codesign.spring_range == "joint_limits":  # the task stage holds the waypoints to the URDF range
+        return problems
+    setup, _, _ = resolve(spec)
+    return [] if setup is None else _waypoints_outside(setup, *spring_ranges(spec, setup)[:2])
+
+
+def _waypoints_outside(setup: TaskSetup, q_min: np.ndarray, q_max: np.ndarray) -> list[tuple[str, str]]:
+    """The waypoints whose joint values lie outside an explicit spring range, which bounds the trajectory (3) too."""
+    pu = [unit("position", t) for t in setup.types]
+    bad = [f"{name} has {setup.names[i]} = {setup.q_bar[k, i]:.4g} {pu[i]}, outside [{q_min[i]:.4g}, {q_max[i]:.4g}]"
+           for k, name in enumerate(setup.waypoint_names) for i in range(setup.n)
+           if not q_min[i] - 1e-12 <= setup.q_bar[k, i] <= q_max[i] + 1e-12]  # fmt: skip
+    if not bad:
+        return []
+    return [("codesign.spring_range", f"the waypoints must lie inside the spring range, which also bounds the trajectory: {'; '.join(bad)}")]
 
 
 def _joints_only(fields: dict) -> TaskSetup:

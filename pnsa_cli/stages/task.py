@@ -152,13 +152,15 @@ class TaskSetup:
 
 def load_robot(spec: Spec):
     """(Robot or None, problems) of the spec's URDF: every impossible element named (robot/urdf_check.py)."""
-    from pnsa_cli.robot.model import Robot, UrdfError
+    from pnsa_cli.robot.model import FrameMissing, Robot, UrdfError
 
     rb = spec.robot
     try:
         return Robot.from_urdf_string(rb.urdf_xml, ee_frame=rb.end_effector), []
     except UrdfError as exc:
         return None, [("robot.urdf", f"{rb.urdf}: {p}") for p in exc.problems]
+    except FrameMissing as exc:  # the URDF loads; the spec names a frame it lacks
+        return None, [("robot.end_effector", f"{rb.urdf} {exc}")]
     except ValueError as exc:
         return None, [("robot.urdf", f"{rb.urdf}: {exc}")]
 

@@ -27,7 +27,6 @@ import yaml
 from hypothesis import HealthCheck, Phase, assume, given, settings
 from hypothesis import strategies as st
 
-from pnsa_cli.stages import codesign as codesign_stage
 from tests.conftest import run_main, run_subprocess
 from tests.generated.strategies import Body, Design, Joint, RobotDraw, designs
 
@@ -268,9 +267,6 @@ def _check_mutation(mutation: Mutation, design: Design, data, root: Path, capfd,
             r = run_subprocess(*args, timeout=300)
             stdout, stderr = r.stdout, r.stderr
         else:
-            # pnsa loads a spec's robot once per process (codesign.robot_setup's cache): without this, hypothesis'
-            # replay of a failing example would parse nothing, so urdfdom would print nothing the second time
-            getattr(codesign_stage, "_SETUPS", {}).clear()
             capfd.readouterr()
             r = run_main(*args)
             fd = capfd.readouterr()
@@ -368,7 +364,6 @@ def test_invalid_regression(name, tmp_path, capfd):
     spec.write_text(yaml.safe_dump(data, sort_keys=False))
     mutation = Mutation(name, None, in_urdf)
     for command in ("validate", "run"):
-        getattr(codesign_stage, "_SETUPS", {}).clear()
         capfd.readouterr()
         args = (command, spec) if command == "validate" else (command, spec, "--out", out, "-q", "--no-figures")
         r = run_main(*args)
