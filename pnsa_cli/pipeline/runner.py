@@ -296,6 +296,7 @@ class Evaluation:
     keys        -- stage -> cache key (the same keys a run of this spec would have)
     stage_cache -- stage -> "hit" | "miss" for the stages that completed
     metrics     -- (stage, metric, value, unit); checks -- (stage, check, status, message)
+    check_values -- (stage, check, value, limit) of the same checks (NaN where a check has no number)
     stage_seconds -- stage -> seconds in the stage function (or reading its cache entry)
     current     -- the stage running (after a failure: the stage that failed), None once all completed
     """
@@ -304,6 +305,7 @@ class Evaluation:
     stage_cache: dict[str, str] = field(default_factory=dict)
     metrics: list[tuple[str, str, float, str]] = field(default_factory=list)
     checks: list[tuple[str, str, str, str]] = field(default_factory=list)
+    check_values: list[tuple[str, str, float, float]] = field(default_factory=list)
     stage_seconds: dict[str, float] = field(default_factory=dict)
     current: str | None = None
 
@@ -363,6 +365,7 @@ def evaluate_spec(
         ev.stage_cache[stage.name] = "hit" if hit else "miss"
         ev.metrics.extend((stage.name, m.name, float(m.value), m.unit) for m in metrics)
         ev.checks.extend((stage.name, c.name, c.status, c.message) for c in checks)
+        ev.check_values.extend((stage.name, c.name, float(c.value), float(c.limit)) for c in checks)
         for n in [n for n, last in last_use.items() if last == i]:
             outputs.pop(n, None)  # no later stage needs it
     ev.current = None

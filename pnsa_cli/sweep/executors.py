@@ -11,6 +11,9 @@ the one progress bar and the sweep folder.
 Process-pool workers are forked once the parent has imported pnsa (so a worker starts in
 milliseconds) and ignore SIGINT: Ctrl-C is handled by the parent, which cancels queued points and
 terminates the workers. A point killed mid-run leaves only a hidden ``.tmp-*`` folder, never a run.
+`run(tasks)` submits every task at once (a sweep knows its points); `run(tasks, window=W)` keeps at most W
+in flight and takes the next task from the iterable only after the result before it was handed back, so
+a study (pnsa_cli/sweep/study.py) can ask its sampler for the next trial once it has told it the last.
 The Dask executor uses `distributed` as it is (a scheduler address, or a LocalCluster); points with
 run folders must see the same runs folder, so on a real cluster ``--out`` has to be a shared file system
 (points without run folders only read the cache there, if it is there).
@@ -20,6 +23,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import dataclasses
+import itertools
 import multiprocessing as mp
 import os
 import signal
@@ -66,6 +70,8 @@ class PointResult:
     metrics     -- (stage, metric, value, unit) of every stage that completed (a failed point keeps those
                    before the failure)
     checks      -- (stage, check, status, message) of the same stages
+    check_values -- (stage, check, value, limit) of those checks, NaN where a check has no number (how far a
+                   design is from feasible: what a study's constraint grades)
     verdict     -- feasible | warnings | infeasible, or None without any check
     reused      -- an earlier run of this very point (same stage keys) stands for it; nothing ran
     seconds     -- wall time of the point in its worker [s]
@@ -83,6 +89,7 @@ class PointResult:
     stage_cache: dict[str, str] = field(default_factory=dict)
     metrics: tuple[tuple[str, str, float, str], ...] = ()
     checks: tuple[tuple[str, str, str, str], ...] = ()
+    check_values: tuple[tuple[str, str, float, float], ...] = ()
     verdict: str | None = None
     reused: bool = False
     seconds: float = 0.0
@@ -101,7 +108,13 @@ class PointResult:
         kw = {k: v for k, v in data.items() if k in known}
         kw["metrics"] = tuple((str(a), str(b), float(c), str(d)) for a, b, c, d in kw.get("metrics", ()))
         kw["checks"] = tuple((str(a), str(b), str(c), str(d)) for a, b, c, d in kw.get("checks", ()))
+        kw["check_values"] = tuple((str(a), str(b), _float(c), _float(d)) for a, b, c, d in kw.get("check_values", ()))
         return cls(**kw)
+
+
+def _float(value: Any) -> float:
+    """A logged number: JSON has no NaN in strict readers, so a missing one may come back as None."""
+    return float("nan") if value is None else float(value)
 
 
 def _error_fields(exc: BaseException) -> dict[str, str]:
@@ -140,6 +153,7 @@ def run_point(task: PointTask) -> PointResult:
         stage_cache=done,
         metrics=tuple(ev.metrics),
         checks=tuple(ev.checks),
+        check_values=tuple(ev.check_values),
         verdict=verdict["status"] if verdict else None,
         seconds=time.perf_counter() - t0,
         keys=dict(ev.keys),
@@ -204,6 +218,7 @@ def point_result(index: int, run_dir: Path, status: str, seconds: float, reused:
         stage_cache=stage_cache,
         metrics=tuple(runs.stage_metrics(run_dir, manifest)),
         checks=tuple((c["stage"], c["check"], c["status"], c["message"]) for c in checks),
+        check_values=tuple((c["stage"], c["check"], _float(c.get("value")), _float(c.get("limit"))) for c in checks),
         verdict=verdict["status"] if verdict else None,
         reused=reused,
         seconds=seconds,
@@ -235,8 +250,8 @@ class InProcessExecutor:
     def describe(self) -> dict[str, Any]:
         return {"kind": self.kind, "workers": 1}
 
-    def run(self, tasks: Iterable[PointTask]) -> Iterator[PointResult]:
-        for task in tasks:
+    def run(self, tasks: Iterable[PointTask], window: int | None = None) -> Iterator[PointResult]:
+        for task in tasks:  # one at a time: the next task is taken after the last result was handed back
             yield run_point(task)
 
 
@@ -335,15 +350,33 @@ class ProcessPoolExecutor:
         for proc in list((getattr(pool, "_processes", None) or {}).values()):
             proc.join(timeout=5)
 
-    def run(self, tasks: Iterable[PointTask]) -> Iterator[PointResult]:
+    def run(self, tasks: Iterable[PointTask], window: int | None = None) -> Iterator[PointResult]:
         if self._pool is None:
             raise RuntimeError("use the executor as a context manager")
-        futures = {self._pool.submit(run_point, t): t for t in tasks}
-        for fut in cf.as_completed(futures):
+        pool = self._pool
+
+        def result(fut: cf.Future) -> PointResult:
             try:
-                yield fut.result()
+                return fut.result()
             except cf.process.BrokenProcessPool as exc:
-                yield _lost(futures[fut], exc)
+                return _lost(futures[fut], exc)
+
+        if window is None:
+            futures = {pool.submit(run_point, t): t for t in tasks}
+            for fut in cf.as_completed(futures):
+                yield result(fut)
+            return
+        source = iter(tasks)
+        futures = {}
+        for task in itertools.islice(source, window):
+            futures[pool.submit(run_point, task)] = task
+        while futures:
+            done, _ = cf.wait(futures, return_when=cf.FIRST_COMPLETED)
+            for fut in done:
+                yield result(fut)
+                del futures[fut]
+                for task in itertools.islice(source, 1):  # asked for only now, after the result was handed back
+                    futures[pool.submit(run_point, task)] = task
 
 
 class DaskExecutor:
@@ -406,21 +439,36 @@ class DaskExecutor:
             self._cluster.close()
             self._cluster = None
 
-    def run(self, tasks: Iterable[PointTask]) -> Iterator[PointResult]:
+    def run(self, tasks: Iterable[PointTask], window: int | None = None) -> Iterator[PointResult]:
         from distributed import as_completed
 
         if self._client is None:
             raise RuntimeError("use the executor as a context manager")
-        tasks = list(tasks)
-        self._futures = self._client.map(
-            run_point, tasks, pure=False, key=[f"pnsa-point-{t.index}-{os.getpid()}-{time.time_ns()}" for t in tasks]
-        )
+        client = self._client
+
+        def key(t: PointTask) -> str:
+            return f"pnsa-point-{t.index}-{os.getpid()}-{time.time_ns()}"
+
+        if window is None:
+            tasks = list(tasks)
+            self._futures = client.map(run_point, tasks, pure=False, key=[key(t) for t in tasks])
+        else:
+            source = iter(tasks)
+            tasks = list(itertools.islice(source, window))
+            self._futures = [client.submit(run_point, t, pure=False, key=key(t)) for t in tasks]
         by_key = {f.key: t for f, t in zip(self._futures, tasks, strict=True)}
-        for fut in as_completed(self._futures):
+        running = as_completed(self._futures)
+        for fut in running:
             try:
                 yield fut.result()
             except Exception as exc:  # noqa: BLE001 - KilledWorker, lost connection: that point failed
                 yield _lost(by_key[fut.key], exc)
+            if window is not None:
+                for task in itertools.islice(source, 1):  # asked for only now, after the result was handed back
+                    new = client.submit(run_point, task, pure=False, key=key(task))
+                    by_key[new.key] = task
+                    self._futures.append(new)
+                    running.add(new)
 
 
 def make_executor(workers: int, scheduler: str | None = None, dask_processes: bool = True):

@@ -217,16 +217,25 @@ def build_table(
 
     A failed point has the metrics and checks of the stages that completed before the failure.
     """
-    grid = prepared.definition.grid
     n = len(prepared.points)
-    cols: dict[str, Any] = {"point": pd.Series(range(n), dtype="int64")}
+    return points_table(prepared.definition.grid.paths, list(range(n)), list(prepared.points), [results.get(i) for i in range(n)])
+
+
+def points_table(
+    paths: tuple[str, ...] | list[str], indices: list[int], points: list[dict[str, Any]], ordered: list[PointResult | None]
+) -> tuple[pd.DataFrame, dict[str, str], list[str]]:
+    """One row per point: its index, its values of `paths`, how it went (None: pending), every metric and check.
+
+    What a sweep's table and a study's (pnsa_cli/sweep/study.py, one row per trial) are both made of.
+    """
+    n = len(indices)
+    cols: dict[str, Any] = {"point": pd.Series(indices, dtype="int64")}
     units = {"point": "", "status": "", VERDICT: "feasible|warnings|infeasible", "cached": "bool", "reused": "bool",
              "run_id": "", "error": "", "reason": "", "seconds": "s"}
-    for path in grid.paths:
-        series, kind = _column_values([p[path] for p in prepared.points])
+    for path in paths:
+        series, kind = _column_values([p[path] for p in points])
         cols[path] = series
         units[path] = param_unit(path) or kind
-    ordered = [results.get(i) for i in range(n)]
     cols["status"] = pd.Series([r.status if r else "pending" for r in ordered], dtype="object")
     cols[VERDICT] = pd.Series([(r.verdict or "") if r else "" for r in ordered], dtype="object")
     cols["cached"] = pd.Series([bool(r and r.cached) for r in ordered], dtype="bool")
