@@ -450,3 +450,7 @@ MANUFACTURE_SEGMENT_BLOCK = 256
 # back-driven (eta) it moved the holding design's energy per cycle by 2 %). 1e-4 rad/s is 0.006 deg/s, far below any
 # motion a gearbox transmits as motion rather than holds through its stiction
 DRIVE_HOLD_SPEED = 1e-4
+
+# pnsa optimize (pnsa_cli/sweep/study.py): the fewest feasible trials over which parameter importances are computed
+# (PED-ANOVA compares the best tenth of the trials with all of them: fewer than ten leave it one trial to judge)
+STUDY_IMPORTANCE_MIN_TRIALS = 10

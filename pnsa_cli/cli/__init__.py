@@ -6,9 +6,10 @@
     diff.py   diff
     clean.py  rm, gc
     sweep.py  sweep, sweeps
+    optimize.py  optimize (a design study with Optuna on the sweep's executors)
 """
 
-from pnsa_cli.cli import clean, diff, run, runs, sweep  # noqa: F401 - each module adds its commands to the app
+from pnsa_cli.cli import clean, diff, optimize, run, runs, sweep  # noqa: F401 - each module adds its commands to the app
 from pnsa_cli.cli.app import app, err_console, main, out_console
 
 __all__ = ["app", "err_console", "main", "out_console"]

@@ -161,6 +161,11 @@ def _run_link(out: Path, sweep_dir: Path, run_id: Any) -> str:
 
 
 def write_sweep_page(sweep_dir: Path) -> Path:
+    """The folder's report.html: a sweep's page, or a study's (`pnsa optimize`, sweep.json kind "study")."""
+    if store.read_json(sweep_dir / runs.SWEEP_FILE).get("kind") == "study":
+        from pnsa_cli.report.study_page import write_study_page
+
+        return write_study_page(sweep_dir)
     target = sweep_dir / "report.html"
     store.write_text(target, sweep_html(sweep_dir))
     return target

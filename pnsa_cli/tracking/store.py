@@ -697,3 +697,22 @@ def leftover_dirs(root: Path, depth: int) -> list[Path]:
                         (found if child.name.startswith((".trash-", ".old-")) else nxt).append(child)
         level = nxt
     return sorted(found)
+
+
+# ----------------------------------------------------------------------------------------------
+# A study's Optuna journal (`pnsa optimize`)
+
+
+def journal_storage(path: Path) -> Any:
+    """Optuna's journal storage in one file (created with its folder when missing): every ask and tell is a line
+    appended under the backend's file lock, so a study killed at any moment resumes from what the file says.
+
+    Optuna writes the file itself (its own locked appends); this is the one place pnsa opens it."""
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return JournalStorage(JournalFileBackend(str(path)))
+    except OSError as exc:
+        raise StoreError(f"cannot open the study journal {path}: {exc.strerror or exc}") from None
