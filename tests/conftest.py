@@ -62,6 +62,7 @@ SLOW_MODULES = (
     "tests/sweep/test_sweep_cli.py",
     "tests/robustness/test_disk.py",
     "tests/sweep/test_verdicts.py",
+    "tests/sweep/test_study_cli.py",
 )
 
 

@@ -330,8 +330,10 @@ def evaluate_spec(
     cache_dir: Path | None = None,
     force: bool = False,
     record: Evaluation | None = None,
+    save: frozenset[str] = frozenset(),
 ) -> Evaluation:
-    """Every stage the spec asks for, computed in memory: no run folder and nothing written to the cache.
+    """Every stage the spec asks for, computed in memory: no run folder and nothing written to the cache
+    (but the entries of the stages named in `save`, when they were computed).
 
     This is a sweep point that keeps only its row of the sweep table (`pnsa sweep` without --runs): its
     metrics, checks and verdict, with the stage keys a run would have. A stage whose entry is already in
@@ -340,7 +342,7 @@ def evaluate_spec(
     Raises what a stage raises; `record`, filled as the stages complete, then says how far it got.
     """
     ev = record if record is not None else Evaluation()
-    cache = store.Cache(cache_dir) if cache_dir is not None and cache_dir.is_dir() else None
+    cache = store.Cache(cache_dir) if cache_dir is not None and (cache_dir.is_dir() or save) else None
     selected = graph.select(spec, stages)
     last_use = {n: i for i, s in enumerate(selected) for n in s.needs}
     outputs: dict[str, StageOutput] = {}
@@ -358,6 +360,8 @@ def evaluate_spec(
             else:
                 output = stage.run(spec, {n: outputs[n] for n in stage.needs}, _no_progress)
                 _check_tables(stage, output)
+                if cache is not None and stage.name in save:
+                    cache.save(stage.name, key, output)
             metrics, checks = output.metrics, output.checks
             if stage.name in last_use:
                 outputs[stage.name] = output

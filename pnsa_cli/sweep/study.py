@@ -23,6 +23,8 @@ treat it as one) whose sweep.json says ``"kind": "study"``:
     sweep.parquet   one row per finished trial, the columns of a sweep's table (`point` is the trial number)
     importances.json, figures/, selection.json, report.html   written when the study ends
 
+A new study's first trial is the spec's own design, when its values of every parameter lie inside their ranges.
+
 Resume: the same command finds the folder (same name, spec data, parameters, objective, sampler and
 seed). A trial logged in points.jsonl is finished and never runs again, even if the kill came before
 Optuna was told (it is told from the log); a trial that was running when the process died is failed in
@@ -393,6 +395,10 @@ def run_study(
         else:
             study.tell(t.number, state=TrialState.FAIL)
             study.enqueue_trial(dict(t.params), skip_if_exists=False)
+    if not study.get_trials(deepcopy=False):
+        start = _starting_design(d)
+        if start is not None:  # the spec's own design first: what the search starts from, and a feasible trial if it is one
+            study.enqueue_trial(start)
     for r, _ in results.values():
         _count(counts, r)
     counts.reused = len(results)
@@ -432,6 +438,8 @@ def run_study(
         return table, units, metric_cols
 
     write_info()
+    if not unchanged:
+        _warm_cache(prepared, Path(cache_dir) if cache_dir else out / ".cache", force)
     dists = {p.path: p.distribution() for p in d.params}
     in_flight: dict[int, tuple[Any, dict[str, Any]]] = {}
     t0 = time.perf_counter()
@@ -533,6 +541,40 @@ def run_study(
     write_info()
     write_sweep_page(sweep_dir)
     return StudyResult(sweep_dir, sid, status, counts, table, units, kind == "resumed", selection, importances, fig_names, unchanged)
+
+
+def _warm_cache(prepared: PreparedStudy, cache_dir: Path, force: bool) -> None:
+    """Compute once, into the cache, the stages no parameter reaches (their key is the same at both corners of the
+    box: the emulation example's codesign), so that every trial reads them instead of computing them again.
+
+    A trial is a sweep point, which writes no cache entry; without this, each trial would repeat its upstream
+    stages. Nothing is computed when the entries exist (or no stage is upstream of a searched value)."""
+    from pnsa_cli.pipeline.runner import evaluate_spec
+
+    d = prepared.definition
+    registry = graph.resolve_registry(d.registry)
+    corners = [load.point_data(d.base, Path(d.spec_dir), {p.path: _value(p, getattr(p, end)) for p in d.params}) for end in ("low", "high")]
+    low, high = (expected_keys(c, registry) for c in corners)
+    fixed = frozenset(n for n, k in low.items() if high.get(n) == k)
+    cache = store.Cache(cache_dir)
+    missing = {n for n in fixed if force or not cache.has(n, low[n])}
+    if not missing:
+        return
+    spec = load.validate(corners[0], registry).model_copy(update={"stages": sorted(fixed)})  # those stages only (what they need is fixed too)
+    evaluate_spec(spec, stages=registry, cache_dir=cache_dir, force=force, save=frozenset(missing))
+
+
+def _starting_design(d: StudyDefinition) -> dict[str, int | float] | None:
+    """The spec's own values of the parameters, when every one is a number inside its range (else None)."""
+    start = {}
+    for p in d.params:
+        v: Any = d.base
+        for part in p.path.split("."):
+            v = v.get(part) if isinstance(v, dict) else None
+        if isinstance(v, bool) or not isinstance(v, int | float) or not p.low <= v <= p.high:
+            return None
+        start[p.path] = _value(p, float(v))
+    return start
 
 
 def _count(counts: StudyCounts, r: PointResult) -> None:
