@@ -13,6 +13,7 @@ import math
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -248,3 +249,25 @@ def checks_table(checks: pd.DataFrame) -> str:
         )
     head = "".join(f"<th>{h}</th>" for h in CHECK_HEADERS.values())
     return f"<div class='scroll'><table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table></div>"
+
+
+# The pages of a sweep folder (pnsa_cli/report/sweep_page.py, study_page.py): their styles, and a link to a run's report
+SWEEP_CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}
+h1{font-size:1.4em;word-break:break-all}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:2em}
+table{border-collapse:collapse;margin:.5em 0;font-size:.85em}td,th{border:1px solid #ddd;padding:.2em .5em;text-align:left;vertical-align:top}
+th{background:#f4f4f4}td.num{text-align:right;font-variant-numeric:tabular-nums}
+tr.infeasible td,tr.failed td,tr.removed td{color:#888;background:#f3f3f3}tr.best td{background:#fff4d6;font-weight:600}
+.feasible{color:#070}.warnings{color:#a60}.infeasible{color:#b00}.failed{color:#b00}.note{color:#555}
+img{max-width:100%;border:1px solid #eee;margin:.5em 0}figure{margin:1em 0}figcaption{color:#555;font-size:.9em}
+.scroll{overflow-x:auto}
+"""
+
+
+def sweep_run_link(out: Path, sweep_dir: Path, run_id: Any) -> str:
+    """A link to a point's report, relative to the sweep folder (the page moves with the runs folder)."""
+    if not isinstance(run_id, str) or not run_id:
+        return "—"
+    if not (out / run_id / "report.html").is_file():
+        return html.escape(run_id) + " (removed)" if not (out / run_id).is_dir() else html.escape(run_id)
+    return f"<a href='../../{html.escape(run_id)}/report.html'>{html.escape(run_id)}</a>"

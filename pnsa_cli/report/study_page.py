@@ -15,6 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from pnsa_cli.report.build import fmt
+from pnsa_cli.report.html import SWEEP_CSS as _CSS
+from pnsa_cli.report.html import sweep_run_link as _run_link
 from pnsa_cli.tracking import runs, store
 
 FIGURE_NOTES = {
@@ -38,8 +40,6 @@ def _num(value: Any) -> str:
 
 
 def study_html(sweep_dir: Path) -> str:
-    from pnsa_cli.report.sweep_page import _CSS, _run_link
-
     info = store.read_json(sweep_dir / runs.SWEEP_FILE)
     table = store.read_table(sweep_dir / runs.SWEEP_TABLE)
     frame, units = table.frame, table.units

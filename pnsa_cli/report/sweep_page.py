@@ -15,19 +15,11 @@ import math
 from pathlib import Path
 from typing import Any
 
+from pnsa_cli.report import html as html_parts
 from pnsa_cli.report.build import fmt
 from pnsa_cli.tracking import runs, store
 
-_CSS = """
-body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}
-h1{font-size:1.4em;word-break:break-all}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:2em}
-table{border-collapse:collapse;margin:.5em 0;font-size:.85em}td,th{border:1px solid #ddd;padding:.2em .5em;text-align:left;vertical-align:top}
-th{background:#f4f4f4}td.num{text-align:right;font-variant-numeric:tabular-nums}
-tr.infeasible td,tr.failed td,tr.removed td{color:#888;background:#f3f3f3}tr.best td{background:#fff4d6;font-weight:600}
-.feasible{color:#070}.warnings{color:#a60}.infeasible{color:#b00}.failed{color:#b00}.note{color:#555}
-img{max-width:100%;border:1px solid #eee;margin:.5em 0}figure{margin:1em 0}figcaption{color:#555;font-size:.9em}
-.scroll{overflow-x:auto}
-"""
+_CSS = html_parts.SWEEP_CSS
 FIGURE_NOTE = (
     "A grey cell (heat maps) or a gap (lines) is a point without a value: its run failed (the points table says "
     "why) or the metric is not defined for that design. A grey × marks an infeasible design, whose value is still "
@@ -151,13 +143,7 @@ def sweep_html(sweep_dir: Path) -> str:
     return f"<!doctype html><html><head><meta charset='utf-8'><title>{title}</title><style>{_CSS}</style></head><body>{''.join(parts)}</body></html>"
 
 
-def _run_link(out: Path, sweep_dir: Path, run_id: Any) -> str:
-    """A link to a point's report, relative to the sweep folder (the page moves with the runs folder)."""
-    if not isinstance(run_id, str) or not run_id:
-        return "—"
-    if not (out / run_id / "report.html").is_file():
-        return html.escape(run_id) + " (removed)" if not (out / run_id).is_dir() else html.escape(run_id)
-    return f"<a href='../../{html.escape(run_id)}/report.html'>{html.escape(run_id)}</a>"
+_run_link = html_parts.sweep_run_link
 
 
 def write_sweep_page(sweep_dir: Path) -> Path:

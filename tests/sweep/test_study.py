@@ -48,7 +48,8 @@ def _study_dirs(out: Path) -> list[Path]:
          "--param analytic.q_points=11.5:31: analytic.q_points is an integer field: its bounds must be integers"),
         (["--param", "actuator.cam.k_c=-5:20000", "--objective", "analytic.k_total_min"],
          "--param (every parameter at its lower bound): actuator.cam.k_c: must be > 0 N/m (got -5.0)"),
-        ([*PARAMS, "--objective", "analytic.k_totl_min"], "--objective analytic.k_totl_min: not a metric of the analytic stage (did you mean 'analytic.k_total_min'?)"),
+        ([*PARAMS, "--objective", "analytic.k_totl_min"],
+         "--objective analytic.k_totl_min: not a metric of the analytic stage (did you mean 'analytic.k_total_min'?)"),
         ([*PARAMS, "--objective", "verdict"], "--objective: verdict: must name a metric (stage.metric), not a verdict"),
     ],
 )
