@@ -612,8 +612,8 @@ def _tell(study: Any, number: int, r: PointResult, prepared: PreparedStudy, tria
     trial.set_user_attr("status", r.status)
     trial.set_user_attr(CONSTRAINT_ATTR, c)
     cmaes = prepared.definition.sampler == "cmaes"
-    if r.status == "complete" and not cmaes:  # CMA-ES warns on constraints it does not use
-        trial.set_constraint("verdict", c)
+    if r.status == "complete" and not cmaes and "verdict" not in trial.constraints:  # CMA-ES warns on constraints it
+        trial.set_constraint("verdict", c)  # does not use; a trial killed between this and its tell has it already
     reason = "; ".join(f"{s}.{k}: {m}" for s, k, st, m in r.checks if st == "fail") if r.status == "complete" else (r.error or "")
     if reason:
         trial.set_user_attr("reason", reason[:2000])

@@ -60,11 +60,17 @@ def history(table: pd.DataFrame, units: dict[str, str], column: str, direction: 
     failed = int((table["status"] != "complete").sum())
     ax.set_xlabel("trial [1]")
     ax.set_ylabel(_label(column, units))
-    finite = value[good | bad]
-    if finite.size and np.all(finite > 0) and finite.max() / max(finite.min(), np.finfo(float).tiny) > 100:
-        ax.set_yscale("log")
+    clipped = 0
+    if good.any():  # the axis follows the designs that count; infeasible ones far off it are counted, not drawn
+        lo, hi = float(value[good].min()), float(value[good].max())
+        span = max(hi - lo, 0.1 * abs(hi), 1e-12)
+        bottom, top = lo - 0.6 * span, hi + 1.2 * span
+        clipped = int(((value[bad] < bottom) | (value[bad] > top)).sum())
+        ax.set_ylim(bottom, top)
     goal = "minimised" if direction == "minimize" else "maximised"
-    ax.set_title(f"Optimisation history: {column} {goal}" + (f" ({failed} failed trials not drawn)" if failed else ""), fontsize=10)
+    off = [f"{failed} failed trials"] if failed else []
+    off += [f"{clipped} infeasible designs beyond the axis"] if clipped else []
+    ax.set_title(f"Optimisation history: {column} {goal}" + (f"\n({' and '.join(off)} not drawn)" if off else ""), fontsize=10)
     ax.grid(alpha=0.3)
     fig.legend(*ax.get_legend_handles_labels(), loc="outside right center", fontsize=8)
     return fig

@@ -81,7 +81,8 @@ def test_a_study_on_a_dask_scheduler_over_tcp(tmp_path):
     from distributed import LocalCluster
 
     out = tmp_path / "runs"
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None, silence_logs=logging.ERROR) as cluster:
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1", dashboard_address=None,
+                      silence_logs=logging.ERROR) as cluster:
         address = cluster.scheduler_address
         assert address.startswith("tcp://")
         res = run_main("optimize", SMALL_SPEC, *PARAMS, "--objective", "analytic.k_total_min", "--trials", "4", "--scheduler", address,
