@@ -45,6 +45,7 @@ def optimize(
     cache: Annotated[Path | None, typer.Option(help="Cache folder (default: <out>/.cache)")] = None,
     force: Annotated[bool, typer.Option("--force", help="Recompute every stage and start a new study folder")] = False,
     name: Annotated[str | None, typer.Option(help="Study name (default: the spec's)")] = None,
+    start: Annotated[bool, typer.Option("--start/--no-start", help="First trial: the spec's own design, when it lies inside the ranges")] = True,
     best: Annotated[bool, typer.Option("--best/--no-best", help="Run the best trial that is not infeasible once more as a tracked run, with figures")] = True,
     study_figures: Annotated[bool, typer.Option("--study-figures/--no-study-figures", help="Draw the history, importances and parallel coordinates")] = True,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar")] = False,
@@ -91,7 +92,7 @@ def optimize(
     definition = StudyDefinition(
         name=name or str(data.get("name") or spec.stem), base=data, params=tuple(params), objective=str(objective),
         direction="maximize" if maximize else "minimize", sampler=sampler, seed=seed, spec_source=str(spec),
-        spec_dir=str(spec.parent), registry=registry, overrides=tuple(set_ or []),
+        spec_dir=str(spec.parent), registry=registry, overrides=tuple(set_ or []), start_from_spec=start,
     )  # fmt: skip
     prepared = prepare(definition, cache or out / ".cache")  # bounds and the objective checked here, before any trial
     address = scheduler or dask

@@ -23,7 +23,8 @@ treat it as one) whose sweep.json says ``"kind": "study"``:
     sweep.parquet   one row per finished trial, the columns of a sweep's table (`point` is the trial number)
     importances.json, figures/, selection.json, report.html   written when the study ends
 
-A new study's first trial is the spec's own design, when its values of every parameter lie inside their ranges.
+A new study's first trial is the spec's own design, when its values of every parameter lie inside their ranges
+(`--no-start` leaves it to the sampler).
 
 Resume: the same command finds the folder (same name, spec data, parameters, objective, sampler and
 seed). A trial logged in points.jsonl is finished and never runs again, even if the kill came before
@@ -160,6 +161,7 @@ class StudyDefinition:
     spec_dir: str = "."
     registry: str = "pnsa_cli.pipeline.graph:STAGES"
     overrides: tuple[str, ...] = ()
+    start_from_spec: bool = True  # the first trial is the spec's own design (when it lies inside the box)
 
     @property
     def paths(self) -> tuple[str, ...]:
@@ -182,7 +184,7 @@ def digest(definition: StudyDefinition) -> str:
     """Hash of what the study searches: spec data, parameters, objective, direction, sampler and seed."""
     blob = json.dumps({"kind": KIND, "base": definition.base, "params": [p.to_json() for p in definition.params],
                        "objective": definition.objective, "direction": definition.direction, "sampler": definition.sampler,
-                       "seed": definition.seed}, sort_keys=True, default=str)
+                       "seed": definition.seed, "start": definition.start_from_spec}, sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
@@ -395,7 +397,7 @@ def run_study(
         else:
             study.tell(t.number, state=TrialState.FAIL)
             study.enqueue_trial(dict(t.params), skip_if_exists=False)
-    if not study.get_trials(deepcopy=False):
+    if d.start_from_spec and not study.get_trials(deepcopy=False):
         start = _starting_design(d)
         if start is not None:  # the spec's own design first: what the search starts from, and a feasible trial if it is one
             study.enqueue_trial(start)
