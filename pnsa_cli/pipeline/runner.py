@@ -296,6 +296,7 @@ class Evaluation:
     keys        -- stage -> cache key (the same keys a run of this spec would have)
     stage_cache -- stage -> "hit" | "miss" for the stages that completed
     metrics     -- (stage, metric, value, unit); checks -- (stage, check, status, message)
+    check_values -- (stage, check, value, limit) of the same checks (NaN where a check has no number)
     stage_seconds -- stage -> seconds in the stage function (or reading its cache entry)
     current     -- the stage running (after a failure: the stage that failed), None once all completed
     """
@@ -304,6 +305,7 @@ class Evaluation:
     stage_cache: dict[str, str] = field(default_factory=dict)
     metrics: list[tuple[str, str, float, str]] = field(default_factory=list)
     checks: list[tuple[str, str, str, str]] = field(default_factory=list)
+    check_values: list[tuple[str, str, float, float]] = field(default_factory=list)
     stage_seconds: dict[str, float] = field(default_factory=dict)
     current: str | None = None
 
@@ -328,8 +330,10 @@ def evaluate_spec(
     cache_dir: Path | None = None,
     force: bool = False,
     record: Evaluation | None = None,
+    save: frozenset[str] = frozenset(),
 ) -> Evaluation:
-    """Every stage the spec asks for, computed in memory: no run folder and nothing written to the cache.
+    """Every stage the spec asks for, computed in memory: no run folder and nothing written to the cache
+    (but the entries of the stages named in `save`, when they were computed).
 
     This is a sweep point that keeps only its row of the sweep table (`pnsa sweep` without --runs): its
     metrics, checks and verdict, with the stage keys a run would have. A stage whose entry is already in
@@ -338,7 +342,7 @@ def evaluate_spec(
     Raises what a stage raises; `record`, filled as the stages complete, then says how far it got.
     """
     ev = record if record is not None else Evaluation()
-    cache = store.Cache(cache_dir) if cache_dir is not None and cache_dir.is_dir() else None
+    cache = store.Cache(cache_dir) if cache_dir is not None and (cache_dir.is_dir() or save) else None
     selected = graph.select(spec, stages)
     last_use = {n: i for i, s in enumerate(selected) for n in s.needs}
     outputs: dict[str, StageOutput] = {}
@@ -356,6 +360,8 @@ def evaluate_spec(
             else:
                 output = graph.run_stage(stage, spec, outputs, _no_progress)
                 _check_tables(stage, output)
+                if cache is not None and stage.name in save:
+                    cache.save(stage.name, key, output)
             metrics, checks = output.metrics, output.checks
             if stage.name in last_use:
                 outputs[stage.name] = output
@@ -363,6 +369,7 @@ def evaluate_spec(
         ev.stage_cache[stage.name] = "hit" if hit else "miss"
         ev.metrics.extend((stage.name, m.name, float(m.value), m.unit) for m in metrics)
         ev.checks.extend((stage.name, c.name, c.status, c.message) for c in checks)
+        ev.check_values.extend((stage.name, c.name, float(c.value), float(c.limit)) for c in checks)
         for n in [n for n, last in last_use.items() if last == i]:
             outputs.pop(n, None)  # no later stage needs it
     ev.current = None
