@@ -286,6 +286,23 @@ class Robot:
         out.data = out.model.createData()
         return out
 
+    def with_payload(self, mass: float, com, inertia=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)) -> Robot:
+        """The same robot carrying a rigid payload fixed to the end-effector frame: mass [kg], its centre of mass com (3,)
+        [m] in the end-effector frame, and its inertia about that centre [ixx, iyy, izz, ixy, ixz, iyz] [kg m^2] in the
+        end-effector frame's axes. The payload's spatial inertia is added to the body of the joint that carries the
+        frame, so the inverse dynamics (12) and their derivatives carry it exactly (a body appended at that frame)."""
+        import copy
+
+        ixx, iyy, izz, ixy, ixz, iyz = (float(v) for v in inertia)
+        I = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+        payload = pin.Inertia(float(mass), np.asarray(com, float).reshape(3), I)
+        frame = self.model.frames[self.ee_frame_id]
+        out = copy.copy(self)
+        out.model = self.model.copy()
+        out.model.inertias[frame.parentJoint] = out.model.inertias[frame.parentJoint] + frame.placement.act(payload)
+        out.data = out.model.createData()
+        return out
+
     def scaled(self, scale) -> Robot:
         """The same robot whose generalised forces are reported multiplied per joint by scale (n,) > 0 [1]: what a cost
         weighting each joint's term of (11) by scale_i^2 sees (the joule objective: scale_i^2 = 2 R_i / (k_t,i n_i)^2).

@@ -14,6 +14,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from pnsa_cli.errors import SpecError
+from pnsa_cli.spec.base import Section, count, quantity
 from pnsa_cli.spec.messages import lookup_field, merge_union_branches, message, path_part
 from pnsa_cli.spec.models import (
     ACTUATOR_PATHS,
@@ -34,10 +35,8 @@ from pnsa_cli.spec.models import (
     Limits,
     Mechanism,
     MinimalModel,
-    Pose,
     RobotModel,
     SeaGrid,
-    Section,
     SliderMotion,
     Spec,
     Spool,
@@ -46,13 +45,10 @@ from pnsa_cli.spec.models import (
     Step,
     StiffnessConstraint,
     Swing,
-    Task,
     Unknown,
-    Waypoint,
-    count,
-    quantity,
 )
 from pnsa_cli.spec.overrides import apply_overrides, apply_overrides_partly, json_schema, resolved_dict, section_values, set_value
+from pnsa_cli.spec.task_section import Payload, Pose, RecordedTrajectory, Task, Waypoint
 
 
 def note_problems(data: dict[str, Any]) -> list[tuple[str, str]]:
@@ -113,21 +109,27 @@ def unique(problems: list[tuple[str, str]]) -> list[tuple[str, str]]:
 
 
 def window_edges_off_grid(spec: Spec) -> list[tuple[str, str]]:
-    """Stop-window edges that are not trajectory node times (multiples of period / N_t), one per waypoint."""
+    """Stop-window and payload-window edges that are not trajectory node times (multiples of period / N_t), one per
+    waypoint or payload: the trajectory holds a window exactly only between nodes, and u0 jumps where a payload
+    changes hands, which the quadrature integrates exactly only at a node."""
     if spec.codesign is None or spec.task is None:
         return []
     dt = spec.task.period / spec.codesign.time_intervals
+
+    def off(edge: float) -> bool:
+        return abs(edge / dt - round(edge / dt)) > 1e-9 * max(1.0, edge / dt)
+
     problems = []
-    for i, w in enumerate(spec.task.waypoints):
-        for edge in w.t:
-            if abs(edge / dt - round(edge / dt)) > 1e-9 * max(1.0, edge / dt):
-                problems.append(
-                    (
-                        f"task.waypoints.{i}.t",
-                        f"window edge {edge:g} s is not a node time (a multiple of period / codesign.time_intervals = {dt:g} s)",
-                    )
-                )
-                break
+    for i, w in enumerate(spec.task.waypoints or ()):
+        if any(off(edge) for edge in w.t):
+            edge = next(e for e in w.t if off(e))
+            problems.append((f"task.waypoints.{i}.t", f"window edge {edge:g} s is not a node time (a multiple of period / "
+                             f"codesign.time_intervals = {dt:g} s)"))  # fmt: skip
+    for i, (p, (t0, t1)) in enumerate(zip(spec.task.payloads, spec.task.payload_windows(), strict=True)):
+        if p.t is not None and (off(t0) or off(t1)):
+            edge = t0 if off(t0) else t1
+            problems.append((f"task.payloads.{i}.t", f"window edge {edge:g} s is not a node time (a multiple of period / "
+                             f"codesign.time_intervals = {dt:g} s)"))  # fmt: skip
     return problems
 
 
@@ -168,14 +170,43 @@ def relations(spec: Spec) -> list[tuple[str, str]]:
         problems.append(("mechanism.datasheet_settings", f"must stay <= mechanism.q_m_max = {spec.mechanism.q_m_max:g}"))
     if spec.codesign is not None and spec.task is not None:
         problems += window_edges_off_grid(spec)
+        problems += _recorded_task_problems(spec)
         sc = spec.codesign.stiffness_constraint
-        names = [w.name for w in spec.task.waypoints]
+        names = [w.name for w in spec.task.waypoints or ()]
         if sc is not None:
             for name in sc.at_waypoints:
                 if name not in names:
                     problems.append(("codesign.stiffness_constraint.at_waypoints", f"'{name}' is not a waypoint (have {', '.join(names)})"))
         if len(set(names)) != len(names):
             problems.append(("task.waypoints", "waypoint names must be distinct"))
+    if spec.task is not None:
+        spans = sorted(zip(spec.task.payload_windows(), range(len(spec.task.payloads)), strict=True))
+        for (a, _), (b, j) in zip(spans, spans[1:], strict=False):
+            if b[0] < a[1]:
+                problems.append((f"task.payloads.{j}", f"carried during [{b[0]:g}, {b[1]:g}] s while another payload is, until "
+                                 f"{a[1]:g} s: one payload at a time (merge them into one body)"))  # fmt: skip
+    return problems
+
+
+def _recorded_task_problems(spec: Spec) -> list[tuple[str, str]]:
+    """What a recorded trajectory rules out: the outer loop's own options (there is none: the motion is given)."""
+    if not spec.task.recorded:
+        return [(f"{section}.trajectory", "given is a recorded task's trajectory; this task has waypoints (optimal or initial)")
+                for section in ("spool", "emulation", "validate")
+                if getattr(spec, section, None) is not None and getattr(spec, section).trajectory == "given"]  # fmt: skip
+    problems = []
+    cd = spec.codesign
+    if cd.compare_with_table2:
+        problems.append(("codesign.compare_with_table2", "Table 2 is the paper's waypoint task, not a recorded motion"))
+    if cd.stiffness_constraint is not None:
+        problems.append(("codesign.stiffness_constraint", "bounds the stiffness at waypoints; a recorded task has none"))
+    for section in ("spool", "emulation", "validate"):
+        value = getattr(spec, section, None)
+        if value is not None and value.trajectory == "initial":
+            problems.append((f"{section}.trajectory", "a recorded task has one trajectory, the given one: optimal (the default) "
+                             "or given names it"))  # fmt: skip
+    if spec.emulation is not None and spec.emulation.co_optimise:
+        problems.append(("emulation.co_optimise", "optimises the trajectory with the slider law; a recorded task's motion is given"))
     return problems
 
 
@@ -183,7 +214,7 @@ def relations(spec: Spec) -> list[tuple[str, str]]:
 __all__ = [
     "ACTUATOR_PATHS", "CALIBRATION_PARAMETERS", "CALIBRATION_TARGETS", "Actuator", "Analytic", "Calibration", "CalibrationTarget", "Cam",
     "Codesign", "Dynamics", "Emulation", "EmulationTransmission", "ExtensionSpring", "JointMotor", "LeafSpring", "Limits", "Mechanism",
-    "MinimalModel", "Pose", "RobotModel", "SeaGrid",
+    "MinimalModel", "Payload", "Pose", "RecordedTrajectory", "RobotModel", "SeaGrid",
     "Section", "SliderMotion", "Spec", "Spool", "SpoolJoint", "Stance", "Step", "StiffnessConstraint", "Swing", "Task",
     "Unknown", "Waypoint", "apply_overrides", "apply_overrides_partly", "count", "json_schema", "lever_problems", "lookup_field",
     "note_problems", "parse", "parse_model",

@@ -8,45 +8,18 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import Annotated, Any, Literal, get_args
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+from pydantic import Field, model_validator
 
 from pnsa_cli import tolerances as tol
 from pnsa_cli.papers import braun2018, schmit2012
-from pnsa_cli.spec.messages import unit_suffix
+from pnsa_cli.spec.base import Section, count, quantity
+from pnsa_cli.spec.task_section import Task
 
 # Names of the calibration targets (pnsa_cli.mechanisms.calibration.TARGETS; a test keeps them equal)
 CALIBRATION_TARGETS = ("k_a_origin_qm_zero", "q_m0", "stiffness_log_slope", "q_eq_at_qm_zero", "lever_size")
 CALIBRATION_PARAMETERS = {"a": "m", "e": "m", "L0": "m", "E": "Pa", "I": "m^4", "k_e": "N/m", "F_e0": "N", "R": "m", "r": "m", "k_c": "N/m"}
-
-
-def quantity(unit: str, description: str, default: Any = ..., **constraints: Any) -> Any:
-    """A numeric spec field whose description ends with its SI unit, e.g. ``[N/m]``."""
-    return Field(default, description=f"{description} [{unit}]", json_schema_extra={"unit": unit}, **constraints)
-
-
-def count(description: str, default: Any = ..., **constraints: Any) -> Any:
-    """An integer spec field (a number of points, intervals, iterations): dimensionless, unit [1]."""
-    return quantity("1", description, default, **constraints)
-
-
-class Section(BaseModel):
-    """Every spec section rejects unknown keys, non-finite numbers, and booleans where a number is due."""
-
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True, frozen=True)
-
-    @field_validator("*", mode="before")
-    @classmethod
-    def _no_bool_for_numbers(cls, value: Any, info: ValidationInfo) -> Any:
-        # YAML reads yes/no/on/off/true as booleans, and pydantic would take them as 1.0 and 0.0.
-        if isinstance(value, bool) and info.field_name is not None:
-            annotation = cls.model_fields[info.field_name].annotation
-            kinds = {a for a in (annotation, *get_args(annotation)) if a in (float, int)}  # float | None counts too
-            if kinds:
-                want = "an integer" if kinds == {int} else "a number"
-                raise ValueError(f"must be {want}{unit_suffix(cls.model_fields[info.field_name])} (got {value!r})")
-        return value
 
 
 class LeafSpring(Section):
@@ -399,92 +372,6 @@ class RobotModel(Section):
         return self
 
 
-class Pose(Section):
-    """An end-effector pose: position and orientation (a quaternion or roll-pitch-yaw)."""
-
-    position: list[Annotated[float, Field(ge=-1e3, le=1e3)]] = Field(
-        description="End-effector position (x, y, z) [m]", min_length=3, max_length=3
-    )
-    quaternion: list[Annotated[float, Field(ge=-1, le=1)]] | None = Field(
-        None, description="Orientation as a unit quaternion [x, y, z, w] (scalar last) [1]", min_length=4, max_length=4
-    )
-    rpy: list[Annotated[float, Field(ge=-7, le=7)]] | None = Field(
-        None, description="Orientation as roll, pitch, yaw about fixed x, y, z (URDF: R = Rz(yaw) Ry(pitch) Rx(roll)) [rad]",
-        min_length=3, max_length=3,
-    )  # fmt: skip
-
-    @model_validator(mode="after")
-    def _one_orientation(self) -> Pose:
-        if (self.quaternion is None) == (self.rpy is None):
-            raise ValueError("give exactly one orientation: quaternion or rpy")
-        if self.quaternion is not None and abs(math.sqrt(sum(v * v for v in self.quaternion)) - 1.0) > 1e-3:
-            raise ValueError(f"quaternion: must have unit length (got {math.sqrt(sum(v * v for v in self.quaternion)):.4g})")
-        return self
-
-
-class Waypoint(Section):
-    """Where the robot must stop during a time window (Table 1, (7)-(10)): exactly one of an end-effector
-    position, an end-effector pose, or the joint values themselves."""
-
-    name: str = Field(description="Label, e.g. p1", min_length=1, max_length=64)
-    t: list[Annotated[float, Field(ge=0, le=1e6)]] = Field(
-        description="Stop window [t1, t2], t1 = t2 for a single instant [s]", min_length=2, max_length=2
-    )
-    position: list[Annotated[float, Field(ge=-1e3, le=1e3)]] | None = Field(
-        None, description="End-effector position (x, y, z) [m]", min_length=3, max_length=3
-    )
-    pose: Pose | None = Field(None, description="End-effector position and orientation")
-    joints: list[Annotated[float, Field(ge=-1e3, le=1e3)]] | dict[str, float] | None = Field(
-        None,
-        description="Joint values [rad, or m for a prismatic joint]: one per joint in URDF order, or joint name -> value",
-    )
-    stop: bool = Field(
-        True, description="Rest at the waypoint (zero joint speed, (9)-(10)); false: pass through it at t1 = t2 with a free speed"
-    )
-
-    @model_validator(mode="after")
-    def _ordered(self) -> Waypoint:
-        if self.t[1] < self.t[0]:
-            raise ValueError(f"t: window end {self.t[1]:g} s is before its start {self.t[0]:g} s")
-        if not self.stop and self.t[1] != self.t[0]:
-            raise ValueError(f"stop: a waypoint passed through without stopping is an instant: t1 = t2 (got {self.t[0]:g}, {self.t[1]:g} s)")
-        given = [k for k in ("position", "pose", "joints") if getattr(self, k) is not None]
-        if len(given) != 1:
-            raise ValueError(f"give exactly one of position, pose or joints (got {', '.join(given) or 'none'})")
-        return self
-
-
-class Task(Section):
-    """The repetitive task: a period, stop windows at waypoints, boundary conditions (2)."""
-
-    period: float = quantity("s", "Period T of the motion", gt=0, le=1e5)
-    waypoints: list[Waypoint] = Field(description="Stop windows in time order", min_length=1, max_length=100)
-    elbow: Literal["up", "down"] = Field("up", description="Branch of the yaw-pitch-pitch closed-form inverse kinematics")
-    initial_guess: list[float] | dict[str, float] | None = Field(
-        None,
-        description="Joint values the numeric inverse kinematics starts the first Cartesian waypoint from [rad or m]: "
-        "one per joint or joint name -> value (default: the URDF's zero configuration, clipped to the limits); each "
-        "later waypoint takes the solution nearest to the previous one",
-    )
-    periodic: bool = Field(True, description="q(0) = q(T), qd(0) = qd(T) (boundary conditions (2))")
-
-    @model_validator(mode="after")
-    def _windows(self) -> Task:
-        previous = None
-        for i, w in enumerate(self.waypoints):
-            if w.t[1] > self.period + 1e-9:
-                raise ValueError(f"waypoints.{i}.t: window ends at {w.t[1]:g} s, after the period {self.period:g} s")
-            if previous is not None and w.t[0] < previous[1]:
-                raise ValueError(f"waypoints.{i}.t: window starts at {w.t[0]:g} s, before the previous one ends ({previous[1]:g} s)")
-            previous = w.t
-        if self.waypoints[0].t[0] != 0.0 or abs(self.waypoints[-1].t[1] - self.period) > 1e-9:
-            raise ValueError(
-                "waypoints: the first window must start at 0 s and the last must end at the period "
-                f"({self.period:g} s); the motion is defined between windows only (Table 1 repeats p1 at t = T)"
-            )
-        return self
-
-
 class StiffnessConstraint(Section):
     """Lower bounds on one spring's stiffness -dw/dq at the joint angles of some waypoints (Fig. 7)."""
 
@@ -604,7 +491,9 @@ class Spool(Section):
     """Noncircular cable spools that realise the co-designed springs (Schmit & Okada 2012, Sec. 6)."""
 
     design: Literal["nonlinear", "linear"] = Field("nonlinear", description="Which co-designed spring to realise")
-    trajectory: Literal["optimal", "initial"] = Field("optimal", description="On which trajectory the spring was designed")
+    trajectory: Literal["optimal", "initial", "given"] = Field(
+        "optimal", description="On which trajectory the spring was designed (optimal: the co-designed one; a recorded task's is given)"
+    )
     range: Literal["trajectory", "spring"] = Field(
         "trajectory", description="Joint range to realise: the range the trajectory visits (plus margin) or the whole spring range"
     )
@@ -665,7 +554,9 @@ class Emulation(Section):
 
     joint: str = Field(description="The sprung joint (URDF name) whose parallel spring the PNSA replaces", min_length=1, max_length=200)
     design: Literal["nonlinear", "linear"] = Field("nonlinear", description="Which co-designed spring to deliver")
-    trajectory: Literal["optimal", "initial"] = Field("optimal", description="On which trajectory (its time law is the task's)")
+    trajectory: Literal["optimal", "initial", "given"] = Field(
+        "optimal", description="On which trajectory (its time law is the task's; optimal: the co-designed one; a recorded task's is given)"
+    )
     transmission: EmulationTransmission = Field(description="From the joint to the PNSA")
     slider_range: list[Annotated[float, Field(ge=0, le=0.95)]] | None = Field(
         None, description="[q_m_min, q_m_max] the slider may use [1]; default [0, mechanism.q_m_max]", min_length=2, max_length=2
@@ -745,7 +636,9 @@ class Validate(Section):
         default_factory=lambda: ["none", "nonlinear"], description="Table 2 designs to simulate (none is the saving's reference)",
         min_length=1, max_length=3,
     )  # fmt: skip
-    trajectory: Literal["optimal", "initial"] = Field("optimal", description="Each design on its optimal trajectory, or the initial one")
+    trajectory: Literal["optimal", "initial", "given"] = Field(
+        "optimal", description="Each design on its optimal trajectory, or the initial one (a recorded task's: given)"
+    )
     cycles: int = count("Periods simulated; the last is judged", 3, ge=1, le=100)
     time_step: float | None = quantity(
         "s", "Simulation and control step, shortened to divide the period (default: the period in about 2000 steps, a whole "

@@ -93,30 +93,117 @@ def _setup(spec: Spec, inputs: dict[str, StageOutput]) -> _Setup:
     return _Setup(setup, robot_of(spec), q_min, q_max, resolve_drives(spec.robot.drives, list(setup.names))[0])
 
 
+@dataclass(frozen=True)
+class _Designs:
+    """Table 2's designs and what they were computed on: comp in physical units (comp_opt: as optimised, scaled by the
+    joule objective's weights `scale`); dynamics: the robot (with its payloads, measured torques and, for joule, rotors)
+    whose torques the tables hold; optimised: the same, scaled; label: the co-design's trajectory, optimal or given
+    (a recorded motion); fit: the recording's spline fit (tables), or {}."""
+
+    comp_opt: Any
+    comp: Any
+    dynamics: Any
+    optimised: Any
+    scale: np.ndarray | None
+    label: str
+    fit: dict[str, Table]
+
+
+def _designs(spec: Spec, rs: _Setup, progress) -> _Designs:
+    from pnsa_cli.trajectory import designs
+    from pnsa_cli.trajectory.hermite_traj import time_grid
+
+    cd, task, ts = spec.codesign, spec.task, rs.task
+    grid = time_grid(task.period, cd.time_intervals, cd.gauss_points)
+    X_given, torque_nodes, fit = None, None, {}
+    if ts.recording is not None:
+        X_given, torque_nodes, fit = _fit_recording(spec, ts, grid)
+    base = ts.dynamics(rs.robot, task.period, cd.time_intervals, torque_nodes)  # payloads, measured torques
+    # the joule objective: the rotors' n^2 J_m in the dynamics, each joint's torque weighted by sqrt(2 R / (k_t n)^2)
+    joule = cd.objective == "joule"
+    dynamics = base.with_armature(reflected_inertia(rs.drives)) if joule else base
+    scale = np.sqrt(2.0 * joule_weights(rs.drives)) if joule else None
+    optimised = dynamics.scaled(scale) if joule else base
+    sprung = None if ts.sprung.all() else ts.sprung
+    if X_given is not None:
+        progress("springs on the recorded motion")(0, 1)
+        comp_opt = designs.given_designs(optimised, X_given, task.period, rs.q_min, rs.q_max, n_t=cd.time_intervals,
+                                         n_spring=cd.spring_intervals, lam_nonlinear=cd.lambda_nonlinear, n_gauss=cd.gauss_points,
+                                         sprung=sprung, v_max=ts.v_max)  # fmt: skip
+        progress("springs on the recorded motion")(1, 1)
+    else:
+        comp_opt = designs.compare_designs(
+            optimised, ts.windows(), task.period, rs.q_min, rs.q_max, n_t=cd.time_intervals, n_spring=cd.spring_intervals,
+            lam_nonlinear=cd.lambda_nonlinear, n_gauss=cd.gauss_points, maxiter=cd.max_iterations, ftol=cd.tolerance,
+            progress=progress("outer optimisation (multi-start SQP)"), periodic=task.periodic, v_max=ts.v_max, sprung=sprung,
+        )  # fmt: skip
+    comp = designs.physical(comp_opt, scale) if joule else comp_opt
+    return _Designs(comp_opt, comp, dynamics, optimised, scale, designs.GIVEN if X_given is not None else "optimal", fit)
+
+
+def _fit_recording(spec: Spec, ts: TaskSetup, grid) -> tuple[np.ndarray, np.ndarray | None, dict[str, Table]]:
+    """X (35) of the recorded motion's smoothing spline on the co-design's grid, the measured torques' spline nodes, and
+    the fit's tables: how far the spline is from each sample (trajectory/recorded.py)."""
+    from pnsa_cli.trajectory.hermite_traj import evaluate
+    from pnsa_cli.trajectory.recorded import fit_samples
+    from pnsa_cli.trajectory.task_dynamics import TimeSpline
+
+    rec, task = ts.recording, spec.task
+    mu = None if task.trajectory.smoothing == "auto" else float(task.trajectory.smoothing)
+    fit = fit_samples(rec.t, rec.q, grid, task.periodic, mu)
+    measured = np.flatnonzero(rec.measured)
+    tfit = fit_samples(rec.t, rec.tau[:, measured], grid, task.periodic, mu) if measured.size else None
+    q_fit = evaluate(fit.nodes.ravel(), ts.n, grid, rec.t)[0]
+    tau_fit = np.full_like(rec.tau, np.nan)
+    if tfit is not None:
+        tau_fit[:, measured] = TimeSpline(grid.T, grid.n_t, tfit.nodes)(rec.t)
+    types = list(ts.types)
+    rows, per = [], []
+    for i in range(ts.n):
+        k = int(np.flatnonzero(measured == i)[0]) if i in measured else None
+        per.append({"joint": i + 1, "name": ts.names[i], "column": bool(rec.columns[i]), "smoothing": fit.smoothing[i],
+                    "rms": fit.rms[i], "max_abs": fit.max_abs[i], "dof": fit.dof[i], "torque_measured": k is not None,
+                    "torque_rms": np.nan if k is None else tfit.rms[k], "torque_max_abs": np.nan if k is None else tfit.max_abs[k]})  # fmt: skip
+        rows.append(pd.DataFrame({"t": rec.t, "joint": i + 1, "q": rec.q[:, i], "q_fit": q_fit[:, i], "torque": rec.tau[:, i],
+                                  "torque_fit": tau_fit[:, i]}))  # fmt: skip
+    col = lambda q: column_unit(q, types)  # noqa: E731
+    tables = {
+        "recording_fit": Table(
+            pd.DataFrame(per),
+            {"joint": "1", "name": "", "column": "bool", "smoothing": "s^3", "rms": col("position"), "max_abs": col("position"),
+             "dof": "1", "torque_measured": "bool", "torque_rms": col("effort"), "torque_max_abs": col("effort")},
+            "the smoothing spline of the recorded motion on the co-design's grid, per joint: its weight mu of int qdd^2 dt "
+            "(generalised cross-validation, or task.trajectory.smoothing), the residuals at the samples (RMS, largest) and "
+            "the effective degrees of freedom; the same for a measured torque",
+            units_by_joint({"rms": "position", "max_abs": "position", "torque_rms": "effort", "torque_max_abs": "effort"}, types),
+        ),  # fmt: skip
+        "recording_samples": Table(
+            pd.concat(rows, ignore_index=True),
+            {"t": "s", "joint": "1", "q": col("position"), "q_fit": col("position"), "torque": col("effort"), "torque_fit": col("effort")},
+            "each recorded sample beside the spline the springs were designed on (torque: the measured one and its spline, "
+            "NaN where the inverse dynamics give the torque)",
+            units_by_joint({"q": "position", "q_fit": "position", "torque": "effort", "torque_fit": "effort"}, types),
+        ),
+    }
+    return fit.nodes.ravel(), (None if tfit is None else tfit.nodes), tables
+
+
 def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
-    """Table 2 designs (none, linear, nonlinear x initial, optimal), the lambda sweep (Fig. 6), Fig. 7."""
+    """Table 2 designs (none, linear, nonlinear x initial, optimal; or x given for a recorded motion), the lambda sweep
+    (Fig. 6), Fig. 7."""
     from pnsa_cli.trajectory import designs
 
     cd, task = spec.codesign, spec.task
     rs = _setup(spec, inputs)
     ts = rs.task
-    robot, q_bar, q_min, q_max, v_max = rs.robot, ts.q_bar, rs.q_min, rs.q_max, ts.v_max
+    robot, q_bar = rs.robot, ts.q_bar
     windows = ts.windows()
-    # the joule objective: the rotors' n^2 J_m in the dynamics, each joint's torque weighted by sqrt(2 R / (k_t n)^2)
-    joule = cd.objective == "joule"
-    dynamics = robot.with_armature(reflected_inertia(rs.drives)) if joule else robot
-    scale = np.sqrt(2.0 * joule_weights(rs.drives)) if joule else None
-    optimised = dynamics.scaled(scale) if joule else robot
-    comp_opt = designs.compare_designs(
-        optimised, windows, task.period, q_min, q_max, n_t=cd.time_intervals, n_spring=cd.spring_intervals,
-        lam_nonlinear=cd.lambda_nonlinear, n_gauss=cd.gauss_points, maxiter=cd.max_iterations, ftol=cd.tolerance,
-        progress=progress("outer optimisation (multi-start SQP)"),
-        periodic=task.periodic, v_max=v_max, sprung=None if ts.sprung.all() else ts.sprung,
-    )  # fmt: skip
-    comp = designs.physical(comp_opt, scale) if joule else comp_opt
+    d = _designs(spec, rs, progress)
+    comp_opt, comp, dynamics, optimised, scale, co_label = d.comp_opt, d.comp, d.dynamics, d.optimised, d.scale, d.label
+    joule = scale is not None
     j = cd.sweep_joint - 1
     nl_cost = designs.design_cost(comp, dynamics, "nonlinear")  # a fixed trajectory's springs do not depend on the objective
-    X_opt = comp.get("optimal", "nonlinear").X
+    X_opt = comp.get(co_label, "nonlinear").X
     sweep = designs.lambda_sweep(nl_cost, X_opt, lambdas=cd.lambda_sweep or [cd.lambda_nonlinear], joint=j)
     constrained, co = None, None
     if cd.stiffness_constraint is not None:
@@ -132,8 +219,8 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
                 report=(comp, dynamics) if joule else None,
             )  # fmt: skip
     paper = schmit2012.TABLE2 if cd.compare_with_table2 else None  # only the paper's own task has Table 2 to compare with
-    tables = _codesign_tables(comp, rs, sweep, constrained, co, windows, task, paper)
-    metrics = _codesign_metrics(comp, robot, windows, task, constrained, co)
+    tables = {**_codesign_tables(comp, rs, sweep, constrained, co, windows, task, paper), **d.fit}
+    metrics = _codesign_metrics(comp, robot, windows, task, constrained, co, co_label)
     rows = [
         PaperValue(
             schmit2012.TABLE2_SOURCE,
@@ -151,7 +238,7 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     ]
     tables["reproduction"] = reproduction_table(rows)
     notes = _codesign_notes(comp, rs, cd)
-    checks = _checks(comp, robot, ("nonlinear", "optimal"), constrained, co, ts.effort)
+    checks = _checks(comp, robot, ("nonlinear", co_label), constrained, co, ts.effort)
     if joule:
         metrics += [Metric(f"objective_{r.design}_{r.trajectory}", float(r.objective), "J",
                            "copper loss per cycle the design minimised (codesign.objective: joule), sum R/(k_t n)^2 int u^2 dt")
@@ -159,7 +246,7 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
         notes.append("Objective: the drives' copper loss per cycle (codesign.objective: joule), with the rotors' reflected inertia "
                      "n^2 J_m in the dynamics; the tables' torques include it, C (11) is reported beside it.")  # fmt: skip
     if rs.drives is not None:
-        table, more, rating = drive_outputs(comp, robot, rs.drives, joule, ("nonlinear", "optimal"))
+        table, more, rating = drive_outputs(comp, robot, rs.drives, joule, ("nonlinear", co_label))
         tables["drive"], metrics, checks = table, metrics + more, checks + rating
     return StageOutput(tables=tables, metrics=metrics, notes=notes, checks=checks)
 
@@ -502,8 +589,10 @@ def _peak_speed_metrics(name: str, peak_speed: np.ndarray, types, what: str) -> 
     return out
 
 
-def _codesign_metrics(comp, robot, windows, task, constrained, co) -> list[Metric]:
+def _codesign_metrics(comp, robot, windows, task, constrained, co, label: str = "optimal") -> list[Metric]:
+    """The metrics of Table 2's designs; label: the co-design's trajectory (optimal, or given for a recorded motion)."""
     metrics = []
+    base = "initial" if label == "optimal" else label  # the no-spring design the saving is counted from
     types = robot.joint_types
     c_unit = cost_unit(types)
     for r in comp.results:
@@ -516,7 +605,8 @@ def _codesign_metrics(comp, robot, windows, task, constrained, co) -> list[Metri
             metrics.append(Metric(f"multistart_abandoned_{r.design}", float(r.abandoned), "1",
                                   "starts given up: they could not reach the best start's cost at their rate of decrease"))
             metrics.append(Metric(f"converged_{r.design}", float(r.converged), "bool", "SQP reported success"))
-            metrics += _peak_speed_metrics(r.design, r.peak_speed, types, "the optimum")
+        if r.trajectory == label:
+            metrics += _peak_speed_metrics(r.design, r.peak_speed, types, "the optimum" if label == "optimal" else "the given motion")
             if comp.v_max is not None:
                 use = float(np.max(r.peak_speed / comp.v_max))
                 metrics.append(Metric(f"speed_limit_use_{r.design}", use, "1", "max_i peak |qd_i| / its velocity limit (3); 1 = at the limit"))
@@ -530,10 +620,10 @@ def _codesign_metrics(comp, robot, windows, task, constrained, co) -> list[Metri
     )
     metrics.append(
         Metric(
-            "saving_nonlinear_optimal",
-            1 - comp.get("optimal", "nonlinear").C11 / comp.get("initial", "none").C11,
+            f"saving_nonlinear_{label}",
+            1 - comp.get(label, "nonlinear").C11 / comp.get(base, "none").C11,
             "1",
-            "relative cost saving of the co-designed nonlinear spring",
+            "relative cost saving of the co-designed nonlinear spring" + ("" if label == "optimal" else " on the given motion"),
         )
     )
     if constrained is not None:
@@ -575,7 +665,9 @@ def _codesign_notes(comp, rs: _Setup, cd) -> list[str]:
     types = rs.robot.joint_types
     rng = listing([f"[{a:.3g}, {b:.3g}]" for a, b in zip(rs.q_min, rs.q_max, strict=True)], [unit("position", t) for t in types])
     src = "the URDF joint limits" if cd.spring_range == "joint_limits" else "the spec"
-    best = comp.get("optimal", "nonlinear")
+    label = "optimal" if ("optimal", "nonlinear") in comp.rows else "given"
+    base = "initial" if label == "optimal" else label
+    best = comp.get(label, "nonlinear")
     if comp.v_max is None:
         speed = "No joint velocity limit (robot.velocity_limit: none)."
     else:
@@ -584,7 +676,10 @@ def _codesign_notes(comp, rs: _Setup, cd) -> list[str]:
             f"Joint velocity limits (3) from {vsrc}: {listing([f'{v:.3g}' for v in comp.v_max], [unit('velocity', t) for t in types])}, "
             "imposed on the optimised "
             "trajectories for all t (Bernstein control points of qd); the initial trajectory is the task's, as given."
-        )
+            if label == "optimal" else
+            f"Joint velocity limits (3) from {vsrc}: {listing([f'{v:.3g}' for v in comp.v_max], [unit('velocity', t) for t in types])}; "
+            "the recorded motion is given, so the velocity_limit check judges it against them."
+        )  # fmt: skip
     abandoned = {r.design: r.abandoned for r in comp.results if r.trajectory == "optimal" and r.abandoned}
     gave_up = [] if not abandoned else [
         f"Multi-start: {sum(abandoned.values())} start(s) given up before converging "
@@ -598,8 +693,10 @@ def _codesign_notes(comp, rs: _Setup, cd) -> list[str]:
         f"N_t = {cd.time_intervals}, N = {cd.spring_intervals}, lambda = {cd.lambda_nonlinear:g} "
         f"{' or '.join(dict.fromkeys(unit('curvature_weight', t) for t in types))}; the linear design is the exact "
         "lambda -> infinity limit (affine least squares).",
-        f"Co-designed nonlinear springs: C = {best.C11:.4g} {cost_unit(types)} against {comp.get('initial', 'none').C11:.4g} without springs on the "
-        f"initial trajectory; multi-start spread {best.spread:.3g}.",
+        (f"Co-designed nonlinear springs: C = {best.C11:.4g} {cost_unit(types)} against {comp.get(base, 'none').C11:.4g} without springs on the "
+         f"initial trajectory; multi-start spread {best.spread:.3g}." if label == "optimal" else
+         f"Springs on the recorded motion (no outer loop: the motion is given): C = {best.C11:.4g} {cost_unit(types)} with the "
+         f"nonlinear springs against {comp.get(base, 'none').C11:.4g} without."),
         *gave_up,
     ]
 

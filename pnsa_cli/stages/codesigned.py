@@ -14,6 +14,13 @@ from pnsa_cli.results import StageOutput
 from pnsa_cli.springs.hermite import hermite_interpolate
 
 
+def trajectory_label(codesign_output: StageOutput, trajectory: str) -> str:
+    """The codesign table's label of the trajectory a downstream section names: as named, except that `optimal` (the
+    co-designed trajectory, the sections' default) of a recorded task is its one trajectory, `given`."""
+    labels = set(codesign_output.tables["table2"].frame.trajectory)
+    return "given" if trajectory == "optimal" and labels == {"given"} else trajectory
+
+
 def sprung_joints(codesign_output: StageOutput) -> list[tuple[int, str]]:
     """(1-based joint number, URDF name) of every joint with a spring, as the codesign stage's limits table lists them."""
     limits = codesign_output.tables["limits"].frame.sort_values("joint")
@@ -34,6 +41,7 @@ def range_bounds(codesign_output: StageOutput) -> tuple[np.ndarray, np.ndarray]:
 
 def spring_nodes(codesign_output: StageOutput, design: str, trajectory: str, joint: int):
     """(Y_i, q_min, q_max, N) of one co-designed spring, from the nodes and springs tables."""
+    trajectory = trajectory_label(codesign_output, trajectory)
     nodes = codesign_output.tables["nodes"].frame
     sel = nodes[(nodes.design == design) & (nodes.trajectory == trajectory) & (nodes.vector == "Y") & (nodes.joint == joint)]
     y = sel.sort_values("index")["value"].to_numpy()
@@ -44,6 +52,7 @@ def spring_nodes(codesign_output: StageOutput, design: str, trajectory: str, joi
 
 def trajectory_nodes(codesign_output: StageOutput, design: str, trajectory: str) -> np.ndarray:
     """X (32) of one design's trajectory, joint-major as the trajectory cost takes it, from the nodes table."""
+    trajectory = trajectory_label(codesign_output, trajectory)
     nodes = codesign_output.tables["nodes"].frame
     sel = nodes[(nodes.design == design) & (nodes.trajectory == trajectory) & (nodes.vector == "X")]
     return sel.sort_values(["joint", "index"])["value"].to_numpy(float)
@@ -58,6 +67,7 @@ def spring_function(codesign_output: StageOutput, design: str, trajectory: str, 
 
 def joint_samples(codesign_output: StageOutput, design: str, trajectory: str, joint: int) -> pd.DataFrame:
     """One joint's rows of the trajectory table (t, q, qd, u0, w, u, weight, ...) in time order."""
+    trajectory = trajectory_label(codesign_output, trajectory)
     traj = codesign_output.tables["trajectory"].frame
     sel = traj[(traj.design == design) & (traj.trajectory == trajectory) & (traj.joint == joint)]
     return sel.sort_values("t").reset_index(drop=True)

@@ -47,6 +47,7 @@ from pnsa_cli.stages.codesigned import (
     spring_function,
     sprung_joint_names,
     sprung_joints,
+    trajectory_label,
     trajectory_nodes,
 )
 from pnsa_cli.stages.common import Stage
@@ -219,6 +220,7 @@ class _CoDesign:
 def _others_c11(codesign_output: StageOutput, design: str, trajectory: str, joint: int) -> float:
     """C (11) of every joint but `joint` (1-based) with its co-designed spring, from the trajectory table."""
     traj = codesign_output.tables["trajectory"].frame
+    trajectory = trajectory_label(codesign_output, trajectory)
     sel = traj[(traj.design == design) & (traj.trajectory == trajectory) & (traj.joint != joint)]
     return 0.5 * float((sel.weight * sel.u**2).sum())
 

@@ -14,7 +14,7 @@ on the co-design's time grid, moves the velocity limits allow): a bad robot or t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -24,7 +24,7 @@ from pnsa_cli.errors import NumericsError
 from pnsa_cli.results import StageOutput, Table
 from pnsa_cli.spec import Spec, window_edges_off_grid
 from pnsa_cli.stages.common import Stage
-from pnsa_cli.units import column_unit
+from pnsa_cli.units import column_unit, unit
 from pnsa_cli.units import per_joint as units_by_joint
 
 
@@ -46,6 +46,39 @@ def per_joint(value: Any, names: list[str], field: str, default: np.ndarray | No
     if len(value) != len(names):
         return None, [(field, f"needs {len(names)} values, one per joint ({', '.join(names)}) (got {len(value)})")]
     return np.asarray(value, float), []
+
+
+@dataclass(frozen=True)
+class Recording:
+    """A recorded motion (task.trajectory), in SI and the URDF's sign convention: samples at t (M,) [s] in [0, T];
+    q (M, n) [rad or m] (a joint without a column holds its task.trajectory.fixed value); tau (M, n) [N m or N] the
+    measured torques, NaN on the joints without one; columns (n,) bool: the joint has a column in the file."""
+
+    t: np.ndarray
+    q: np.ndarray
+    tau: np.ndarray
+    columns: np.ndarray
+
+    @property
+    def measured(self) -> np.ndarray:
+        """(n,) bool: the joints whose torque the recording gives (used instead of the inverse dynamics (12))."""
+        return np.all(np.isfinite(self.tau), axis=0) if len(self.t) else np.zeros(self.q.shape[1], bool)
+
+
+@dataclass(frozen=True)
+class Payloads:
+    """The payloads the end effector carries (task.payloads): names, windows [t0, t1] [s], mass (P,) [kg], com (P, 3)
+    [m] in the end-effector frame, inertia (P, 6) [kg m^2] about the COM as [ixx, iyy, izz, ixy, ixz, iyz]."""
+
+    names: tuple[str, ...] = ()
+    t0: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    t1: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    mass: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    com: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    inertia: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
+
+    def __len__(self) -> int:
+        return len(self.names)
 
 
 @dataclass(frozen=True)
@@ -78,10 +111,27 @@ class TaskSetup:
     xyz: np.ndarray
     q_bar: np.ndarray
     ik_rules: tuple[str, ...]
+    recording: Recording | None = None
+    payloads: Payloads = field(default_factory=Payloads)
 
     @property
     def n(self) -> int:
         return len(self.names)
+
+    def dynamics(self, robot: Any, T: float, n_t: int, torque_nodes: np.ndarray | None = None):
+        """What the trajectory cost differentiates (trajectory/task_dynamics.py): the robot, or the robot with the payloads
+        in their windows and the measured torques (their spline nodes (k, 2(n_t+1)) on the co-design's grid, fitted by
+        trajectory/recorded.py) on the joints that have them. The Robot itself when there is neither."""
+        from pnsa_cli.trajectory.task_dynamics import PayloadWindow, TaskDynamics, TimeSpline
+
+        measured = () if self.recording is None else tuple(int(i) for i in np.flatnonzero(self.recording.measured))
+        if not len(self.payloads) and not measured:
+            return robot
+        p = self.payloads
+        windows = tuple(PayloadWindow(float(p.t0[k]), float(p.t1[k]), robot.with_payload(p.mass[k], p.com[k], p.inertia[k]))
+                        for k in range(len(p)))  # fmt: skip
+        torques = None if not measured else TimeSpline(float(T), int(n_t), np.asarray(torque_nodes, float))
+        return TaskDynamics(robot, windows, measured, torques)
 
     def windows(self) -> list:
         """The stop windows (Schmit & Okada Sec. 4.4, Table 1) at their joint values: what the trajectory holds."""
@@ -105,7 +155,34 @@ class TaskSetup:
                            "x": self.xyz[:, 0], "y": self.xyz[:, 1], "z": self.xyz[:, 2]})  # fmt: skip
         wq = pd.DataFrame({"waypoint": np.repeat(list(self.waypoint_names), self.n), "index": np.repeat(np.arange(len(self.waypoint_names)), self.n),
                            "joint": np.tile(np.arange(1, self.n + 1), len(self.waypoint_names)), "q": self.q_bar.ravel()})  # fmt: skip
+        rec = self.recording
+        if rec is None:
+            recording = pd.DataFrame({"t": np.zeros(0), "joint": np.zeros(0, int), "q": np.zeros(0), "torque": np.zeros(0), "column": np.zeros(0, bool)})
+        else:
+            M = len(rec.t)
+            recording = pd.DataFrame({"t": np.tile(rec.t, self.n), "joint": np.repeat(np.arange(1, self.n + 1), M), "q": rec.q.T.ravel(),
+                                      "torque": rec.tau.T.ravel(), "column": np.repeat(rec.columns, M)})  # fmt: skip
+        p = self.payloads
+        payloads = pd.DataFrame({
+            "name": list(p.names), "t0": p.t0, "t1": p.t1, "mass": p.mass, "com_x": p.com[:, 0], "com_y": p.com[:, 1], "com_z": p.com[:, 2],
+            **{k: p.inertia[:, i] for i, k in enumerate(("ixx", "iyy", "izz", "ixy", "ixz", "iyz"))},
+        })  # fmt: skip
         return {
+            "rules": Table(pd.DataFrame({"rule": pd.Series(list(self.ik_rules), dtype=str)}), {"rule": ""},
+                           "how the waypoints' joint values were found, one sentence per rule (the notes say them too)"),
+            "recording": Table(
+                recording, {"t": "s", "joint": "1", "q": col("position"), "torque": col("effort"), "column": "bool"},
+                "the recorded motion (task.trajectory) in SI and the URDF's signs, one row per sample and joint: q (the "
+                "file's column, or task.trajectory.fixed where column is false) and the measured torque (NaN where the "
+                "file has none: the inverse dynamics give it); empty for a waypoint task",
+                units_by_joint({"q": "position", "torque": "effort"}, types),
+            ),
+            "payloads": Table(
+                payloads, {"name": "", "t0": "s", "t1": "s", "mass": "kg", "com_x": "m", "com_y": "m", "com_z": "m", "ixx": "kg m^2",
+                           "iyy": "kg m^2", "izz": "kg m^2", "ixy": "kg m^2", "ixz": "kg m^2", "iyz": "kg m^2"},
+                "the payloads the end effector carries, each during [t0, t1]: mass, centre of mass and inertia about it in "
+                "the end-effector frame",
+            ),  # fmt: skip
             "joints": Table(
                 joints,
                 {"joint": "1", "name": "", "type": "revolute|continuous|prismatic", "sprung": "bool", "q_lower": col("position"),
@@ -144,7 +221,24 @@ class TaskSetup:
             transmission=j.transmission.to_numpy(float), waypoint_names=tuple(str(x) for x in wp.name), kinds=tuple(str(x) for x in wp.kind),
             t1=wp.t1.to_numpy(float), t2=wp.t2.to_numpy(float), stop=wp.stop.to_numpy(bool), xyz=wp[["x", "y", "z"]].to_numpy(float),
             q_bar=wq.q.to_numpy(float).reshape(W, n), ik_rules=tuple(output.notes[1:]) if output.notes else (),
+            recording=_read_recording(output.tables["recording"].frame, n), payloads=_read_payloads(output.tables["payloads"].frame),
         )  # fmt: skip
+
+
+def _read_recording(frame: pd.DataFrame, n: int) -> Recording | None:
+    if frame.empty:
+        return None
+    f = frame.sort_values(["joint", "t"])
+    M = len(f) // n
+    grid = lambda c: f[c].to_numpy(float).reshape(n, M).T  # noqa: E731
+    return Recording(t=f.t.to_numpy(float)[:M], q=grid("q"), tau=grid("torque"), columns=f.column.to_numpy(bool).reshape(n, M)[:, 0])
+
+
+def _read_payloads(frame: pd.DataFrame) -> Payloads:
+    if frame.empty:
+        return Payloads()
+    return Payloads(tuple(str(x) for x in frame.name), frame.t0.to_numpy(float), frame.t1.to_numpy(float), frame.mass.to_numpy(float),
+                    frame[["com_x", "com_y", "com_z"]].to_numpy(float), frame[["ixx", "iyy", "izz", "ixy", "ixz", "iyz"]].to_numpy(float))
 
 
 # ---------------------------------------------------------------------------------------------- resolution
@@ -218,23 +312,89 @@ def resolve(spec: Spec) -> tuple[TaskSetup | None, Any, list[tuple[str, str]]]:
     if robot is None:
         return None, None, problems
     fields, problems = resolve_joints(spec, robot)
-    q_bar, rules, more = _waypoint_joints(spec, robot)
-    problems += more
+    task = spec.task
+    recording = None
+    if task.recorded:
+        recording, more = _recording(spec, robot)
+        problems += more
+        q_bar, rules = np.zeros((0, robot.n)), ["the recorded motion of task.trajectory, fitted by a smoothing spline"]
+    else:
+        q_bar, rules, more = _waypoint_joints(spec, robot)
+        problems += more
     if problems:
         return None, robot, problems
-    task = spec.task
-    fk = robot.forward_kinematics(q_bar)
+    waypoints = task.waypoints or []
+    fk = robot.forward_kinematics(q_bar) if len(q_bar) else np.zeros((0, 3))
     kinds, xyz = [], []
-    for k, w in enumerate(task.waypoints):
+    for k, w in enumerate(waypoints):
         kinds.append("position" if w.position is not None else "pose" if w.pose is not None else "joints")
         xyz.append(w.position if w.position is not None else w.pose.position if w.pose is not None else fk[k])
+    windows = task.payload_windows()
+    payloads = Payloads(
+        tuple(p.name for p in task.payloads), np.array([a for a, _ in windows], float), np.array([b for _, b in windows], float),
+        np.array([p.mass for p in task.payloads], float), np.array([p.com for p in task.payloads], float).reshape(-1, 3),
+        np.array([p.inertia for p in task.payloads], float).reshape(-1, 6),
+    )  # fmt: skip
     setup = TaskSetup(
-        **fields, waypoint_names=tuple(w.name for w in task.waypoints), kinds=tuple(kinds),
-        t1=np.array([w.t[0] for w in task.waypoints], float), t2=np.array([w.t[1] for w in task.waypoints], float),
-        stop=np.array([w.stop for w in task.waypoints], bool), xyz=np.asarray(xyz, float).reshape(-1, 3), q_bar=q_bar,
-        ik_rules=tuple(rules),
+        **fields, waypoint_names=tuple(w.name for w in waypoints), kinds=tuple(kinds),
+        t1=np.array([w.t[0] for w in waypoints], float), t2=np.array([w.t[1] for w in waypoints], float),
+        stop=np.array([w.stop for w in waypoints], bool), xyz=np.asarray(xyz, float).reshape(-1, 3), q_bar=q_bar,
+        ik_rules=tuple(rules), recording=recording, payloads=payloads,
     )  # fmt: skip
     return setup, robot, []
+
+
+def _recording(spec: Spec, robot: Any) -> tuple[Recording | None, list[tuple[str, str]]]:
+    """The recorded motion in SI and the URDF's signs, and the problems of its columns against the robot (every error
+    names the file, the column and, for a value, the row)."""
+    rec, task = spec.task.trajectory, spec.task
+    names, types = list(robot.joint_names), list(robot.joint_types)
+    cols, file = rec.columns or {}, rec.file
+    problems: list[tuple[str, str]] = []
+    torque_of = {f"{n}_torque": n for n in names}
+    clock = "t" if "t" in cols else "cycle"
+    unknown = [c for c in cols if c not in (clock, *names, *torque_of)]
+    if unknown:
+        problems.append(("task.trajectory.file", f"{file}: column(s) {', '.join(repr(c) for c in unknown)} name no joint of the URDF "
+                         f"(have: {', '.join(names)}; torques as <joint>_torque; time as t [s] or cycle [%])"))  # fmt: skip
+    bad = [k for k in rec.fixed if k not in names]
+    if bad:
+        problems.append(("task.trajectory.fixed", f"unknown joint(s) {', '.join(bad)} (have: {', '.join(names)})"))
+    if not any(n in cols for n in names):
+        problems.append(("task.trajectory.file", f"{file}: no column names a joint of the URDF ({', '.join(names)}): nothing moves"))
+    if problems:
+        return None, problems
+    T = float(task.period)
+    column = lambda c: np.asarray(cols[c], float) * float(rec.scale.get(c, 1.0))  # noqa: E731
+    t = column(clock) * (T / 100.0 if clock == "cycle" else 1.0)
+    gaps = np.diff(t)
+    if abs(t[0]) > 1e-9 * T or t[-1] > T * (1 + 1e-9) or T - t[-1] > gaps.max() * (1 + 1e-9):
+        problems.append(("task.trajectory.file", f"{file}, column {clock!r}: the samples span [{cols[clock][0]:g}, {cols[clock][-1]:g}] "
+                         f"{'%' if clock == 'cycle' else 's'}; they must start at 0 and reach the period ({T:g} s"
+                         f"{', 100 %' if clock == 'cycle' else ''}) within one sample spacing"))  # fmt: skip
+    M = len(t)
+    q, tau, has = np.zeros((M, robot.n)), np.full((M, robot.n), np.nan), np.zeros(robot.n, bool)
+    lo, hi = np.asarray(robot.q_lower, float), np.asarray(robot.q_upper, float)
+    for i, (name, kind) in enumerate(zip(names, types, strict=True)):
+        angle = np.pi / 180.0 if rec.angles == "deg" and kind != "prismatic" else 1.0
+        if name in cols:
+            has[i] = True
+            q[:, i] = angle * column(name)
+        else:
+            q[:, i] = float(rec.fixed.get(name, 0.0))
+        beyond = np.flatnonzero((q[:, i] < lo[i] - 1e-12) | (q[:, i] > hi[i] + 1e-12))
+        if beyond.size:
+            k = int(beyond[0])
+            pu = unit("position", kind)
+            where = f"column {name!r}, row {k + 1}" if name in cols else f"task.trajectory.fixed.{name}"
+            problems.append(("task.trajectory.file" if name in cols else f"task.trajectory.fixed.{name}",
+                             f"{file}, {where}: {q[k, i]:.4g} {pu} is outside the URDF joint range [{lo[i]:.4g}, {hi[i]:.4g}] {pu}"
+                             + (f" ({len(beyond)} samples are)" if len(beyond) > 1 else "")))  # fmt: skip
+        if f"{name}_torque" in cols:
+            tau[:, i] = column(f"{name}_torque") * (task.body_mass if task.body_mass is not None else 1.0)
+    if problems:
+        return None, problems
+    return Recording(t, q, tau, has), []
 
 
 def _waypoint_joints(spec: Spec, robot: Any) -> tuple[np.ndarray, list[str], list[tuple[str, str]]]:
@@ -317,7 +477,7 @@ def speed_needed(spec: Spec, setup: TaskSetup) -> list[tuple[str, str]]:
 
     dt = spec.task.period / spec.codesign.time_intervals
     pu, vu = [unit("position", t) for t in setup.types], [unit("velocity", t) for t in setup.types]
-    windows = list(zip(spec.task.waypoints, setup.q_bar, strict=True))
+    windows = list(zip(spec.task.waypoints or [], setup.q_bar, strict=True))
     problems = []
     for (wa, qa), (wb, qb) in zip(windows, windows[1:], strict=False):
         gap = wb.t[0] - wa.t[1]
@@ -345,7 +505,24 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     notes = [f"Robot: {setup.n} joints ({', '.join(setup.names)}); parallel springs on "
              f"{'every joint' if setup.sprung.all() else ', '.join(n for n, s in zip(setup.names, setup.sprung, strict=True) if s) + ' only'} "
              "(robot.springs).", *setup.ik_rules]  # fmt: skip
+    rec = setup.recording
+    if rec is not None:
+        tr = spec.task.trajectory
+        fixed = [n for n, c in zip(setup.names, rec.columns, strict=True) if not c]
+        measured = [n for n, m in zip(setup.names, rec.measured, strict=True) if m]
+        notes.append(f"Recorded motion: {tr.file}, {len(rec.t)} samples over {spec.task.period:g} s"
+                     + ("; angles in degrees in the file" if tr.angles == "deg" else "")
+                     + (f"; columns scaled: {', '.join(f'{k} x {v:g}' for k, v in tr.scale.items())}" if tr.scale else "")
+                     + (f"; {', '.join(fixed)} held at task.trajectory.fixed (no column)" if fixed else "")
+                     + (f"; measured torques on {', '.join(measured)} replace the inverse dynamics there" if measured else "")
+                     + (f" (given per kg, times task.body_mass = {spec.task.body_mass:g} kg)" if measured and spec.task.body_mass else "")
+                     + ".")  # fmt: skip
+    for k, name in enumerate(setup.payloads.names):
+        p = setup.payloads
+        notes.append(f"Payload {name}: {p.mass[k]:g} kg carried during [{p.t0[k]:g}, {p.t1[k]:g}] s, centre of mass "
+                     f"({', '.join(f'{c:g}' for c in p.com[k])}) m in the end-effector frame {spec.robot.end_effector!r}.")  # fmt: skip
     return StageOutput(tables=setup.tables(), notes=notes)
+
 
 
 def check(spec: Spec) -> list[tuple[str, str]]:
@@ -376,7 +553,7 @@ STAGE = Stage(
     section="task",
     reads=("robot", "task"),
     needs=(),
-    tables=("joints", "waypoints", "waypoint_joints"),
+    tables=("joints", "waypoints", "waypoint_joints", "recording", "payloads", "rules"),
     requires=("robot",),
     check=check,
 )

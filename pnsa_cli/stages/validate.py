@@ -17,7 +17,7 @@ import pandas as pd
 
 from pnsa_cli.results import Check, Metric, StageOutput, Table
 from pnsa_cli.spec import Spec
-from pnsa_cli.stages.codesigned import joint_types, spring_nodes, sprung_joints
+from pnsa_cli.stages.codesigned import joint_types, spring_nodes, sprung_joints, trajectory_label
 from pnsa_cli.stages.common import Stage
 from pnsa_cli.stages.drives import resolve_drives
 from pnsa_cli.stages.task import per_joint, robot_of
@@ -115,7 +115,7 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     tick = progress(f"MuJoCo: {len(v.designs)} designs x {len(samples)} samples")
     rows, tracking = [], []
     for k, design in enumerate(v.designs):
-        ref, cols, weights = _reference(traj, design, v.trajectory, n, T, cd.time_intervals, extra)
+        ref, cols, weights = _reference(traj, design, trajectory_label(up, v.trajectory), n, T, cd.time_intervals, extra)
         springs = _springs(up, design, v.trajectory, n)
         kp, kd = _gains(v, robot, cols["q"].mean(axis=0), armature, T)
         pred_C = 0.5 * float(weights @ np.sum(cols["u"] ** 2, axis=1))

@@ -20,6 +20,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -142,11 +143,51 @@ def read_spec_file(path: str | Path) -> dict[str, Any]:
     return data
 
 
+MAX_RECORDING_BYTES = 20_000_000
+
+
+def read_recording(path: Path, field: str) -> dict[str, list[float]]:
+    """The columns of a recorded motion (CSV with a header row, or Parquet), as numbers; a SpecError at `field` naming
+    the file, the column and the row (1-based data rows; a CSV's line is one more) of the first bad value."""
+    if not path.is_file():
+        raise SpecError([(field, f"no such file: {path}")])
+    if path.stat().st_size > MAX_RECORDING_BYTES:
+        raise SpecError([(field, f"{path} is larger than {MAX_RECORDING_BYTES // 1_000_000} MB")])
+    csv = path.suffix.lower() not in (".parquet", ".pq")
+    try:
+        frame = pd.read_csv(path, dtype=str, skipinitialspace=True, comment="#") if csv else pq.read_table(path).to_pandas()
+    except Exception as exc:  # pandas' and pyarrow's parse errors are many classes; each is a bad file here
+        raise SpecError([(field, f"{path}: cannot read it as {'CSV' if csv else 'Parquet'} ({str(exc).splitlines()[0]})")]) from None
+    if frame.empty:
+        raise SpecError([(field, f"{path}: no data rows")])
+    columns: dict[str, list[float]] = {}
+    for name in frame.columns:
+        raw = frame[name]
+        values = pd.to_numeric(raw, errors="coerce").astype(float)
+        bad = ~np.isfinite(values.to_numpy())
+        if bad.any():
+            row = int(np.flatnonzero(bad)[0])
+            text = raw.iloc[row]
+            where = f"row {row + 1}" + (f" (line {row + 2})" if csv else "")
+            empty = text is None or (isinstance(text, float) and np.isnan(text)) or str(text).strip() == ""
+            what = "is empty" if empty else f"{str(text)!r} is not a finite number"
+            raise SpecError([(field, f"{path.name}, column {name!r}, {where}: {what}")])
+        columns[str(name).strip()] = [float(v) for v in values]
+    return columns
+
+
 def attach_referenced_files(data: dict[str, Any], base_dir: Path) -> dict[str, Any]:
-    """Read the files a spec names (today: robot.urdf) into the data, so stages never touch disk.
+    """Read the files a spec names (robot.urdf, task.trajectory.file) into the data, so stages never touch disk.
 
     The contents become part of the resolved spec, hence of the cache key and of the run's spec.yaml.
     """
+    task = data.get("task")
+    recording = task.get("trajectory") if isinstance(task, dict) else None
+    if isinstance(recording, dict) and isinstance(recording.get("file"), str) and recording.get("columns") is None:
+        path = Path(recording["file"])
+        path = path if path.is_absolute() else base_dir / path
+        recording = {**recording, "columns": read_recording(path, "task.trajectory.file")}
+        data = {**data, "task": {**task, "trajectory": recording}}
     robot = data.get("robot")
     if isinstance(robot, dict) and isinstance(robot.get("urdf"), str) and robot.get("urdf_xml") is None:
         path = Path(robot["urdf"])

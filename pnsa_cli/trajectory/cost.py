@@ -32,6 +32,7 @@ from pnsa_cli.springs.cost import SpringGrid
 from pnsa_cli.springs.hermite import locate
 from pnsa_cli.tolerances import HERMITE_RANGE_REL_TOL, TRAJ_HESSIAN_FD_STEP, TRAJ_REPORT_GAUSS_POINTS, TRAJ_REPORT_MIN_INTERVALS
 from pnsa_cli.trajectory.hermite_traj import TimeGrid, evaluate
+from pnsa_cli.trajectory.task_dynamics import TaskDynamics
 
 
 def rnea_lagrangian_hessian(robot: Robot, q, qd, qdd, lam: np.ndarray, d=None, h: float = TRAJ_HESSIAN_FD_STEP) -> np.ndarray:
@@ -170,9 +171,15 @@ class CostResult:
 
 
 class TrajectoryCost:
-    """C*(X) and dC*/dX for one robot, time grid and spring design, caching the last evaluation."""
+    """C*(X) and dC*/dX for one robot, time grid and spring design, caching the last evaluation.
 
-    def __init__(self, robot: Robot, grid: TimeGrid, springs: SpringOptions | None):
+    robot: a Robot, or a TaskDynamics (payloads that come and go, measured torques: u0 depends on the sample's time);
+    `robot` is then its bare robot and `dynamics` the TaskDynamics.
+    """
+
+    def __init__(self, robot: Robot | TaskDynamics, grid: TimeGrid, springs: SpringOptions | None):
+        self.dynamics = robot if isinstance(robot, TaskDynamics) else None
+        robot = robot.robot if isinstance(robot, TaskDynamics) else robot
         self.robot = robot
         self.grid = grid
         self.springs = springs
@@ -236,10 +243,10 @@ class TrajectoryCost:
         wts = g.weights
         q, qd, qdd = evaluate(X, self.n, g)
         if gradient:
-            d = self.robot.inverse_dynamics_derivatives(q, qd, qdd)
+            d = self._derivatives(g.t, q, qd, qdd)
             u0 = d.u0
         else:
-            u0 = self.robot.inverse_dynamics(q, qd, qdd)
+            u0 = self._u0(g.t, q, qd, qdd)
         if self.springs is None:
             Y = np.zeros(0)
             w = np.zeros_like(u0)
@@ -295,6 +302,15 @@ class TrajectoryCost:
         self._last_deriv = d if gradient else None
         return res
 
+    def _u0(self, t, q, qd, qdd) -> np.ndarray:
+        """u0 (12) at samples of times t: the robot's, or the task's (payloads, measured torques)."""
+        return self.robot.inverse_dynamics(q, qd, qdd) if self.dynamics is None else self.dynamics.inverse_dynamics(t, q, qd, qdd)
+
+    def _derivatives(self, t, q, qd, qdd):
+        if self.dynamics is None:
+            return self.robot.inverse_dynamics_derivatives(q, qd, qdd)
+        return self.dynamics.inverse_dynamics_derivatives(t, q, qd, qdd)
+
     def inverse_dynamics_derivatives(self, X: np.ndarray):
         """The RNEA derivatives du0/dq, du0/dqd, du0/dqdd (S, n, n) at X's samples, as the gradient used them."""
         self.evaluate(X, gradient=True)
@@ -314,7 +330,7 @@ class TrajectoryCost:
         refine = int(np.ceil(n_min_intervals / g.n_t))
         t, wts = sc.gauss_legendre_grid(np.linspace(0.0, g.T, g.n_t * refine + 1), n_gauss)
         q, qd, qdd = evaluate(X, self.n, g, t)
-        u0 = self.robot.inverse_dynamics(q, qd, qdd)
+        u0 = self._u0(t, q, qd, qdd)
         if self.springs is None:
             w = np.zeros_like(u0)
         else:
@@ -436,7 +452,10 @@ class TrajectoryCost:
             J[:, idx, idx] -= sc.spring_torque(Yv, q, self.spring_grid, 1)  # (13): du_i/dq_i = du0_i/dq_i - w_i'
         Hs = np.einsum("sia,sib->sab", J, J)
         if kind == "exact":
-            Hs += rnea_lagrangian_hessian(self.robot, q, res.qd, res.qdd, u, d)
+            if self.dynamics is None:
+                Hs += rnea_lagrangian_hessian(self.robot, q, res.qd, res.qdd, u, d)
+            else:
+                Hs += self.dynamics.lagrangian_hessian(self.grid.t, q, res.qd, res.qdd, u, d)
             if self.springs is not None:
                 d2w = sc.spring_torque(Yv, q, self.spring_grid, 2)
                 Hs[:, idx, idx] -= u * d2w

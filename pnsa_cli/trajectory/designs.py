@@ -273,6 +273,42 @@ def compare_designs(
     )
 
 
+GIVEN = "given"  # the trajectory label of designs on a trajectory the task gives (a recording): no outer loop
+
+
+def given_designs(
+    robot,
+    X: np.ndarray,
+    T: float,
+    q_min: np.ndarray,
+    q_max: np.ndarray,
+    *,
+    n_t: int,
+    n_spring: int,
+    lam_nonlinear,
+    n_gauss: int = TRAJ_GAUSS_POINTS,
+    sprung=None,
+    v_max: np.ndarray | None = None,
+) -> DesignComparison:
+    """Table 2's three designs (no, linear, nonlinear springs) on one trajectory X (35) that the task gives, e.g. a
+    recorded motion fitted by trajectory/recorded.py: each spring is optimal for it ((44), or the affine least squares),
+    and there is no outer loop. robot: a Robot, or a TaskDynamics (payloads, measured torques); v_max (n,): the
+    velocity limits (3) the motion is judged against (it is not changed to meet them)."""
+    q_min, q_max = np.asarray(q_min, float), np.asarray(q_max, float)
+    grid = time_grid(T, n_t, n_gauss)
+    lam = np.broadcast_to(np.asarray(lam_nonlinear, float), (robot.n,)).copy()
+    results = tuple(
+        _result(TrajectoryCost(robot, grid, spring_options(d, q_min, q_max, n_spring, lam, sprung)), X, d, GIVEN, message="the task's trajectory")
+        for d in DESIGNS
+    )  # fmt: skip
+    return DesignComparison(
+        rows=tuple((GIVEN, d) for d in DESIGNS), results=results, mean_abs_u=np.array([r.mean_abs_u for r in results]),
+        C11=np.array([r.C11 for r in results]), q_min=q_min, q_max=q_max, n_spring=int(n_spring), lam_nonlinear=lam, n_t=int(n_t),
+        T=float(T), n_gauss=int(n_gauss), v_max=None if v_max is None else np.broadcast_to(np.asarray(v_max, float), (robot.n,)).copy(),
+        sprung=None if sprung is None else tuple(bool(s) for s in sprung),
+    )  # fmt: skip
+
+
 def physical(comparison: DesignComparison, scale: np.ndarray) -> DesignComparison:
     """A comparison optimised on a scaled robot (Robot.scaled: joint i's torques times scale_i, the joule objective)
     in physical units again: torques, springs and stiffnesses divided by scale_i, C11 (11) recomputed from the
@@ -402,7 +438,7 @@ def constrained_cost(cost: TrajectoryCost, points, k_min, joint: int = 0) -> Tra
     sp_pts = tuple(tuple(pts) if i == joint else () for i in range(cost.n))
     sp_min = tuple(tuple(kmin) if i == joint else () for i in range(cost.n))
     con_opts = SpringOptions(sp.q_min, sp.q_max, sp.n_intervals, "nonlinear", sp.lam, sp_pts, sp_min, sprung=sp.sprung)
-    return TrajectoryCost(cost.robot, cost.grid, con_opts)
+    return TrajectoryCost(cost.robot if cost.dynamics is None else cost.dynamics, cost.grid, con_opts)
 
 
 @single_blas_thread

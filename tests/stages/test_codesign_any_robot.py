@@ -134,7 +134,8 @@ def _ik_note(path, *overrides: str) -> str:
     from pnsa_cli.pipeline.load import load_spec
     from pnsa_cli.stages.task import resolve
 
-    setup, _, problems = resolve(load_spec(path, list(overrides)))
+    # registry (): no stage checks at load (this IK may leave the example's spring ranges, which codesign's check refuses)
+    setup, _, problems = resolve(load_spec(path, list(overrides), registry=()))
     assert not problems, problems
     return "; ".join(setup.ik_rules)
 

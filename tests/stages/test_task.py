@@ -24,10 +24,14 @@ CASES = {
 }
 
 
-def _equal(a: task.TaskSetup, b: task.TaskSetup) -> None:
-    for f in dataclasses.fields(task.TaskSetup):
+def _equal(a, b) -> None:
+    """Two dataclasses (a TaskSetup and what it holds) equal field by field, arrays bit for bit."""
+    assert type(a) is type(b)
+    for f in dataclasses.fields(a):
         x, y = getattr(a, f.name), getattr(b, f.name)
-        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+        if dataclasses.is_dataclass(x):
+            _equal(x, y)
+        elif isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
             assert x is not None and y is not None, f.name
             np.testing.assert_array_equal(np.asarray(x), np.asarray(y), err_msg=f.name)
         else:

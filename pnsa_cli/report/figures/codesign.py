@@ -29,6 +29,16 @@ _DESIGNS = ("none", "linear", "nonlinear")
 _TRAJECTORIES = ("initial", "optimal")
 
 
+def _co(out: StageOutput) -> str:
+    """The co-design's trajectory: optimal (the outer loop's), or given (a recorded motion, no outer loop)."""
+    return "given" if set(out.tables["table2"].frame.trajectory) == {"given"} else "optimal"
+
+
+def _base(out: StageOutput) -> str:
+    """The trajectory of the no-spring baseline: the task's initial one, or the given motion itself."""
+    return "initial" if _co(out) == "optimal" else "given"
+
+
 def _joints(outs: Sequence[StageOutput]) -> list[int]:
     return sorted({int(j) for o in outs for j in o.tables["trajectory"].frame.joint.unique()})
 
@@ -82,6 +92,15 @@ def _fig3_make(outs: Sequence[StageOutput]) -> Canvas:
 
 def _fig3_plot(canvas: Canvas, out: StageOutput, style: Style) -> None:
     tr = out.tables["trajectory"].frame
+    if _co(out) == "given":  # one motion for every design: the recording and the spline the springs were designed on
+        rec = out.tables["recording_samples"].frame
+        for j, ax in canvas.axes.items():
+            sel = tr[(tr.joint == j) & (tr.design == "nonlinear") & (tr.trajectory == "given")]
+            ax.plot(sel.t, _q(out, j, sel.q), color="tab:red", ls=style.ls, label=style.label("smoothing spline (the designs' motion)"))
+            r = rec[rec.joint == j]
+            ax.plot(r.t, _q(out, j, r.q), "o", color="k", ms=2.5, **style.markers(label=style.label("recorded samples")))
+        canvas.ctx["given"] = True
+        return
     for j, ax in canvas.axes.items():
         sel = tr[(tr.joint == j) & (tr.design == "none") & (tr.trajectory == "initial")]
         ax.plot(sel.t, _q(out, j, sel.q), color="k", ls=style.line("--"), lw=style.width(1.3, True), label=style.label("initial"))
@@ -99,10 +118,12 @@ def _fig3_finish(canvas: Canvas, outs: Sequence[StageOutput]) -> None:
         ax.set_ylabel(_q_label(outs[-1], j))
     axes[-1].set_xlabel("time [s]")
     handles, labels = axes[0].get_legend_handles_labels()
-    handles.append(Patch(color="0.85"))
-    labels.append("stop window (Table 1)")
+    if len(wp):
+        handles.append(Patch(color="0.85"))
+        labels.append("stop window (Table 1)")
     figure_legend(canvas.fig, handles, labels)
-    canvas.fig.suptitle("Fig. 3: joint trajectories (Schmit 2012)")
+    canvas.fig.suptitle("The recorded motion (task.trajectory) and the spline the springs are designed on" if canvas.ctx.get("given")
+                        else "Fig. 3: joint trajectories (Schmit 2012)")  # fmt: skip
 
 
 # ----------------------------------------------------------------------------------------------
@@ -116,21 +137,25 @@ def _fig4_make(outs: Sequence[StageOutput]) -> Canvas:
 
 def _fig4_plot(canvas: Canvas, out: StageOutput, style: Style) -> None:
     ax, path = canvas.axes, out.tables["path"].frame
-    sel = path[(path.design == "none") & (path.trajectory == "initial")]
-    ax.plot(sel.x, sel.y, sel.z, color="k", ls=style.line("--"), lw=style.width(1.0, True), label=style.label("initial"))
-    sel = path[(path.design == "nonlinear") & (path.trajectory == "optimal")]
-    ax.plot(sel.x, sel.y, sel.z, color="tab:red", ls=style.ls, lw=1.5, label=style.label("optimal (nonlinear springs)"))
+    if _co(out) == "optimal":
+        sel = path[(path.design == "none") & (path.trajectory == "initial")]
+        ax.plot(sel.x, sel.y, sel.z, color="k", ls=style.line("--"), lw=style.width(1.0, True), label=style.label("initial"))
+    sel = path[(path.design == "nonlinear") & (path.trajectory == _co(out))]
+    ax.plot(sel.x, sel.y, sel.z, color="tab:red", ls=style.ls, lw=1.5,
+            label=style.label("optimal (nonlinear springs)" if _co(out) == "optimal" else "the recorded motion"))  # fmt: skip
+    canvas.ctx["given"] = _co(out) == "given"
 
 
 def _fig4_finish(canvas: Canvas, outs: Sequence[StageOutput]) -> None:
     ax, wp = canvas.axes, outs[-1].tables["waypoints"].frame
-    ax.scatter(wp.x, wp.y, wp.z, color="k", s=20, label="waypoints (Table 1)")
-    for name, x, y, z in waypoint_labels(wp):
-        ax.text(x, y, z, f"  {name}", fontsize=8)
+    if len(wp):
+        ax.scatter(wp.x, wp.y, wp.z, color="k", s=20, label="waypoints (Table 1)")
+        for name, x, y, z in waypoint_labels(wp):
+            ax.text(x, y, z, f"  {name}", fontsize=8)
     ax.set(xlabel="x [m]", ylabel="y [m]", zlabel="z [m]")
     handles, labels = ax.get_legend_handles_labels()
     figure_legend(canvas.fig, handles, labels)  # beside the 3-D box: inside, it hid the path
-    canvas.fig.suptitle("Fig. 4: end-effector path (Schmit 2012)")
+    canvas.fig.suptitle("End-effector path of the recorded motion" if canvas.ctx.get("given") else "Fig. 4: end-effector path (Schmit 2012)")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -147,18 +172,24 @@ def _fig5_make(outs: Sequence[StageOutput]) -> Canvas:
 def _fig5_plot(canvas: Canvas, out: StageOutput, style: Style) -> None:
     sp, tr = out.tables["springs"].frame, out.tables["trajectory"].frame
     nodes = out.tables["nodes"].frame
+    co = _co(out)
     for j, row in canvas.axes.items():
-        sel = sp[(sp.joint == j) & (sp.design == "nonlinear") & (sp.trajectory == "optimal")]
+        sel = sp[(sp.joint == j) & (sp.design == "nonlinear") & (sp.trajectory == co)]
         row[0].plot(_q(out, j, sel.q), -sel.w, color="tab:red", ls=style.ls)
-        y_rows = nodes[(nodes.vector == "Y") & (nodes.joint == j) & (nodes.design == "nonlinear") & (nodes.trajectory == "optimal")]
+        y_rows = nodes[(nodes.vector == "Y") & (nodes.joint == j) & (nodes.design == "nonlinear") & (nodes.trajectory == co)]
         n_nodes = len(y_rows) // 2  # Y holds (f_j, s_j dq) per node (25)
         if len(sel) and not style.overlay:
             for qn in np.linspace(sel.q.min(), sel.q.max(), max(2, n_nodes)):
                 row[0].axvline(_q(out, j, qn), color="0.6", ls="--", lw=0.7)
-        tsel = tr[(tr.joint == j) & (tr.design == "nonlinear") & (tr.trajectory == "optimal")]
+        tsel = tr[(tr.joint == j) & (tr.design == "nonlinear") & (tr.trajectory == co)]
         row[1].plot(tsel.t, tsel.w, color="tab:red", ls=style.ls, label=style.label("spring w"))
         row[1].plot(tsel.t, tsel.u, color="tab:blue", ls=style.ls, label=style.label("actuator u"))
         row[1].plot(tsel.t, tsel.u0, color="k", ls=style.ls, lw=0.8, label=style.label("total u0 = u + w"))
+        if co == "given" and "recording_samples" in out.tables:
+            rec = out.tables["recording_samples"].frame
+            r = rec[(rec.joint == j) & np.isfinite(rec.torque)]
+            if len(r):
+                row[1].plot(r.t, r.torque, "o", color="k", ms=2.5, **style.markers(label=style.label("measured torque (recording)")))
 
 
 def _fig5_finish(canvas: Canvas, outs: Sequence[StageOutput]) -> None:
@@ -272,16 +303,18 @@ def _table2_make(outs: Sequence[StageOutput]) -> Canvas:
     return Canvas(fig, dict(zip(joints, axes, strict=False)))
 
 
-_GROUPS = [(t, d) for t in _TRAJECTORIES for d in _DESIGNS]
+def _groups(out: StageOutput) -> list[tuple[str, str]]:
+    """Table 2's (trajectory, design) bars: initial and optimal, or the given motion's three designs."""
+    return [("given", d) for d in _DESIGNS] if _co(out) == "given" else [(t, d) for t in _TRAJECTORIES for d in _DESIGNS]
 
 
 def _table2_rows(out: StageOutput, j: int) -> pd.DataFrame:
     t2 = out.tables["table2"].frame
-    return t2[t2.joint == j].set_index(["trajectory", "design"]).reindex(_GROUPS)
+    return t2[t2.joint == j].set_index(["trajectory", "design"]).reindex(_groups(out))
 
 
 def _table2_plot(canvas: Canvas, out: StageOutput, style: Style) -> None:
-    x = np.arange(len(_GROUPS))
+    x = np.arange(len(_groups(out)))
     # single run: pnsa and the paper side by side; overlay: A, B and the paper
     pos, width = {"": (-0.2, 0.4), "A": (-0.27, 0.27), "B": (0.0, 0.27)}[style.tag]
     for j, ax in canvas.axes.items():
@@ -290,19 +323,21 @@ def _table2_plot(canvas: Canvas, out: StageOutput, style: Style) -> None:
 
 
 def _table2_finish(canvas: Canvas, outs: Sequence[StageOutput]) -> None:
-    x = np.arange(len(_GROUPS))
+    groups = _groups(outs[-1])
+    x = np.arange(len(groups))
     pos, width = (0.2, 0.4) if len(outs) == 1 else (0.27, 0.27)
     for j, ax in canvas.axes.items():
         sel = _table2_rows(outs[-1], j)
         if sel.has_paper_value.fillna(False).astype(bool).all():
             ax.bar(x + pos, sel.paper_mean_abs_u, width, color="0.6", label="Schmit 2012, Table 2")
-        ax.set_xticks(x, [f"{d}, {t}" for t, d in _GROUPS], fontsize=7, rotation=35, ha="right", rotation_mode="anchor")
+        ax.set_xticks(x, [f"{d}, {t}" for t, d in groups], fontsize=7, rotation=35, ha="right", rotation_mode="anchor")
         ax.set_xlabel("spring design / trajectory")
         ax.set_ylabel(f"mean |u{j}| [{_effort(outs[-1], j)}]")
     first = next(iter(canvas.axes.values()))
     handles, labels = first.get_legend_handles_labels()
     figure_legend(canvas.fig, handles, labels)
-    canvas.fig.suptitle("Table 2: mean absolute actuator torque per design (Schmit 2012)")
+    canvas.fig.suptitle("Mean absolute actuator torque per spring design on the recorded motion" if _co(outs[-1]) == "given"
+                        else "Table 2: mean absolute actuator torque per design (Schmit 2012)")  # fmt: skip
 
 
 def figures(outs: Sequence[StageOutput]) -> list[FigureDef]:

@@ -28,7 +28,38 @@ def _make(outs: Sequence[StageOutput]) -> Canvas:
     return Canvas(fig, dict(zip(joints, axes, strict=True)))
 
 
+def _payload_spans(canvas: Canvas, out: StageOutput) -> None:
+    pl = out.tables["payloads"].frame if "payloads" in out.tables else None
+    if pl is None or not len(pl):
+        return
+    for ax in canvas.axes.values():
+        for p in pl.itertuples():
+            ax.axvspan(p.t0, p.t1, color="tab:green", alpha=0.12, zorder=0, label=f"payload carried ({p.name}, {p.mass:g} kg)")
+
+
+def _plot_recording(canvas: Canvas, out: StageOutput, style: Style) -> None:
+    rec = out.tables["recording"]
+    joints = out.tables["joints"].frame.set_index("joint")
+    for j, ax in canvas.axes.items():
+        scale = coordinate_axis(joint_unit(rec, "q", j))[0]
+        r = rec.frame[rec.frame.joint == j].sort_values("t")
+        column = bool(r.column.iloc[0]) if len(r) else False
+        ax.plot(r.t, scale * r.q, "o-" if column else "-", color="tab:blue" if column else "0.5", ms=2.5, lw=0.8, ls=style.ls,
+                label=style.label("recorded samples" if column else "held at task.trajectory.fixed (no column)"))  # fmt: skip
+        row = joints.loc[j]
+        if bool(row.bounded):
+            for edge in (row.q_lower, row.q_upper):
+                ax.axhline(scale * float(edge), color="tab:red", lw=0.8, ls="--", label=style.label("URDF joint range"))
+        canvas.ctx.setdefault("names", {})[j] = (str(row["name"]), str(row["type"]), bool(row.sprung))
+    canvas.ctx["recorded"] = True
+
+
 def _plot(canvas: Canvas, out: StageOutput, style: Style) -> None:
+    if not style.overlay:
+        _payload_spans(canvas, out)
+    if "recording" in out.tables and len(out.tables["recording"].frame):
+        _plot_recording(canvas, out, style)
+        return
     wq = out.tables["waypoint_joints"]
     wp = out.tables["waypoints"].frame.reset_index(drop=True)
     joints = out.tables["joints"].frame.set_index("joint")
@@ -74,7 +105,8 @@ def _finish(canvas: Canvas, outs: Sequence[StageOutput]) -> None:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             seen.setdefault(lab, h)
     canvas.fig.legend(list(seen.values()), list(seen.keys()), loc="outside lower center", ncol=2, frameon=False)
-    canvas.fig.suptitle("The task (Schmit & Okada 2012, Table 1): the waypoints' joint values in their stop windows")
+    canvas.fig.suptitle("The task: the recorded motion per joint (task.trajectory)" if canvas.ctx.get("recorded")
+                        else "The task (Schmit & Okada 2012, Table 1): the waypoints' joint values in their stop windows")  # fmt: skip
 
 
 def figures(outs: Sequence[StageOutput]) -> list[FigureDef]:
