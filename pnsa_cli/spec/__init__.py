@@ -179,6 +179,15 @@ def relations(spec: Spec) -> list[tuple[str, str]]:
                     problems.append(("codesign.stiffness_constraint.at_waypoints", f"'{name}' is not a waypoint (have {', '.join(names)})"))
         if len(set(names)) != len(names):
             problems.append(("task.waypoints", "waypoint names must be distinct"))
+    if spec.validate is not None and spec.task is not None:
+        if spec.task.payloads:
+            problems.append(("validate", "the MuJoCo validation does not carry task.payloads yet (its robot would run empty); "
+                             "validate the design without them, or leave validate out"))  # fmt: skip
+        tr = spec.task.trajectory
+        measured = [c for c in (tr.columns or {}) if c.endswith("_torque")] if tr is not None else []
+        if measured:
+            problems.append(("validate", f"the recording's measured torques ({', '.join(measured)}) are not the URDF's dynamics, "
+                             "which MuJoCo would simulate; validate a recording without torque columns"))  # fmt: skip
     if spec.task is not None:
         spans = sorted(zip(spec.task.payload_windows(), range(len(spec.task.payloads)), strict=True))
         for (a, _), (b, j) in zip(spans, spans[1:], strict=False):

@@ -303,6 +303,8 @@ def _checks(comp, robot, design: tuple[str, str], constrained, co, effort: np.nd
             f"waypoints: smallest margin {margin:+.3g} {k_unit}",
             margin, 0.0, k_unit,
         ))  # fmt: skip
+    if all(x.trajectory == "given" for x in comp.results):  # a recorded motion: no outer optimisation to converge
+        return checks
     unconverged = [x for x in comp.results if not x.converged]
     names = [f"{x.design} ({x.trajectory})" for x in unconverged]
     if co is not None and not co[1].converged:
@@ -610,14 +612,15 @@ def _codesign_metrics(comp, robot, windows, task, constrained, co, label: str = 
             if comp.v_max is not None:
                 use = float(np.max(r.peak_speed / comp.v_max))
                 metrics.append(Metric(f"speed_limit_use_{r.design}", use, "1", "max_i peak |qd_i| / its velocity limit (3); 1 = at the limit"))
-    metrics.append(
-        Metric(
-            "max_stop_violation",
-            max(_stop_violation(r, robot, windows) for r in comp.results),
-            "m",
-            "largest end-effector distance from a waypoint inside its window",
+    if windows:
+        metrics.append(
+            Metric(
+                "max_stop_violation",
+                max(_stop_violation(r, robot, windows) for r in comp.results),
+                "m",
+                "largest end-effector distance from a waypoint inside its window",
+            )
         )
-    )
     metrics.append(
         Metric(
             f"saving_nonlinear_{label}",

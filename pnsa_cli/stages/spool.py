@@ -15,7 +15,7 @@ import pandas as pd
 from pnsa_cli.errors import DesignInfeasible
 from pnsa_cli.results import Check, Metric, StageOutput, Table
 from pnsa_cli.spec import Spec
-from pnsa_cli.stages.codesigned import joint_types, spring_nodes, sprung_joint_names, sprung_joints
+from pnsa_cli.stages.codesigned import joint_types, spring_nodes, sprung_joint_names, sprung_joints, trajectory_label
 from pnsa_cli.stages.common import Stage
 from pnsa_cli.stages.parts import JointPart, friction_rows, judge_pair, part_checks, visited_range
 from pnsa_cli.tolerances import SPOOL_POLY_CONVEX_REL_TOL
@@ -33,7 +33,7 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     joints = sprung_joints(up)
     types = joint_types(up)
     traj = up.tables["trajectory"].frame
-    traj = traj[(traj.design == sp.design) & (traj.trajectory == sp.trajectory)]
+    traj = traj[(traj.design == sp.design) & (traj.trajectory == trajectory_label(up, sp.trajectory))]
     profiles, outlines, validation, metrics, files, notes, judged, impossible = [], [], [], [], {}, [], [], []
     parts: dict[str, JointPart] = {}
     tick = progress("spools and parts" if sp.part is not None else "spools")
