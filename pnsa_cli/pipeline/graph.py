@@ -26,7 +26,7 @@ from pnsa_cli.pipeline import code
 from pnsa_cli.results import CHECKS_TABLE
 from pnsa_cli.spec import Spec, section_values
 from pnsa_cli.spec.share import share
-from pnsa_cli.stages import analytic, calibration, codesign, dynamics, emulation, mechanism, spool, task, validate
+from pnsa_cli.stages import analytic, calibration, codesign, dynamics, emulation, mechanism, spool, task, tasks, validate
 from pnsa_cli.stages.common import Stage
 
 # The registry, in dependency order: a stage comes after every stage it needs.
@@ -37,6 +37,7 @@ STAGES: tuple[Stage, ...] = (
     dynamics.STAGE,
     task.STAGE,
     codesign.STAGE,
+    tasks.STAGE,
     spool.STAGE,
     emulation.STAGE,
     validate.STAGE,

@@ -95,11 +95,13 @@ def section_problems(data: Any, registry: Registry | None = None) -> list[tuple[
     for section, names_ in readers.items():
         if not names_:
             continue
+        hint = ("; a spec of several tasks (tasks:) runs the tasks stage: give stages: [tasks]"
+                if section == "task" and data.get("tasks") is not None else "")  # fmt: skip
         if len(names_) == 1:
             by = "" if names_[0] in direct else _wanted_by(names_[0], direct, registry)
-            problems.append((section, f"required field is missing (read by the {names_[0]} stage{by})"))
+            problems.append((section, f"required field is missing (read by the {names_[0]} stage{by}){hint}"))
         else:
-            problems.append((section, f"required field is missing (read by the {', '.join(names_[:-1])} and {names_[-1]} stages)"))
+            problems.append((section, f"required field is missing (read by the {', '.join(names_[:-1])} and {names_[-1]} stages){hint}"))
     return spec_mod.unique(problems)
 
 

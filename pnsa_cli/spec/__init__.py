@@ -179,6 +179,21 @@ def relations(spec: Spec) -> list[tuple[str, str]]:
                     problems.append(("codesign.stiffness_constraint.at_waypoints", f"'{name}' is not a waypoint (have {', '.join(names)})"))
         if len(set(names)) != len(names):
             problems.append(("task.waypoints", "waypoint names must be distinct"))
+    if spec.tasks is not None:
+        if spec.task is not None:
+            problems.append(("tasks", "give one task (task:) or several (tasks:), not both"))
+        names = [t.name for t in spec.tasks]
+        if len(set(names)) != len(names):
+            problems.append(("tasks", f"task names must be distinct (got {', '.join(names)})"))
+        if spec.codesign is not None:
+            for k, t in enumerate(spec.tasks):
+                probe = spec.model_copy(update={"task": t})
+                problems += [(p.replace("task.", f"tasks.{k}.", 1), m) for p, m in window_edges_off_grid(probe)]
+                problems += [(p.replace("task.", f"tasks.{k}.", 1), m) for p, m in _recorded_task_problems(probe)
+                             if p.startswith("task.") or p.startswith("codesign.")]  # fmt: skip
+            if spec.codesign.stiffness_constraint is not None:
+                problems.append(("codesign.stiffness_constraint", "bounds one task's spring at its waypoints; the tasks stage "
+                                 "shares the springs over several"))  # fmt: skip
     if spec.validate is not None and spec.task is not None:
         if spec.task.payloads:
             problems.append(("validate", "the MuJoCo validation does not carry task.payloads yet (its robot would run empty); "

@@ -15,7 +15,7 @@ from pydantic import Field, model_validator
 from pnsa_cli import tolerances as tol
 from pnsa_cli.papers import braun2018, schmit2012
 from pnsa_cli.spec.base import Section, count, quantity
-from pnsa_cli.spec.task_section import Task
+from pnsa_cli.spec.task_section import NamedTask, Task
 
 # Names of the calibration targets (pnsa_cli.mechanisms.calibration.TARGETS; a test keeps them equal)
 CALIBRATION_TARGETS = ("k_a_origin_qm_zero", "q_m0", "stiffness_log_slope", "q_eq_at_qm_zero", "lever_size")
@@ -740,6 +740,10 @@ class Spec(Section):
     dynamics: Dynamics | None = None
     robot: RobotModel | None = None
     task: Task | None = None
+    tasks: list[NamedTask] | None = Field(
+        None, description="Several tasks that one set of springs serves, each with a weight (instead of task; the tasks stage)",
+        min_length=2, max_length=20,
+    )
     codesign: Codesign | None = None
     spool: Spool | None = None
     emulation: Emulation | None = None

@@ -233,3 +233,10 @@ class Task(Section):
         (a payload changes hands as the arm leaves a waypoint: it rests empty at the pick and loaded at the place)."""
         ends = {w.name: w.t[1] for w in self.waypoints or ()}
         return [tuple(p.t) if p.t is not None else (ends[p.from_], ends[p.to]) for p in self.payloads]
+
+
+class NamedTask(Task):
+    """One of several tasks that one set of springs serves (issue 24): a task with a name and a weight in the sum."""
+
+    name: str = Field(description="Label of the task, e.g. pick-place", min_length=1, max_length=64, pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+    weight: float = quantity("1", "Weight w_k of this task's cost (11) in the sum the shared springs minimise", 1.0, gt=0, le=1e6)

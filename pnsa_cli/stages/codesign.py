@@ -9,7 +9,6 @@ says before anything runs what of the codesign section does not fit the robot.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -23,24 +22,9 @@ from pnsa_cli.robot.drivetrain import joule_weights, reflected_inertia
 from pnsa_cli.spec import Spec
 from pnsa_cli.stages.common import PaperValue, Stage, reproduction_table
 from pnsa_cli.stages.drives import drive_outputs, resolve_drives
-from pnsa_cli.stages.task import TaskSetup, load_robot, resolve, resolve_joints, robot_of
+from pnsa_cli.stages.task import TaskSetup, load_robot, resolve, resolve_joints, robot_of, spring_ranges
 from pnsa_cli.units import column_unit, cost_unit, listing, mixed, unit
 from pnsa_cli.units import per_joint as units_by_joint
-
-
-def spring_ranges(spec: Spec, setup: TaskSetup) -> tuple[np.ndarray | None, np.ndarray | None, list[tuple[str, str]]]:
-    """(q_min, q_max, problems): each joint's spring range, which also bounds the optimised trajectory (3): the URDF's
-    joint limits (codesign.spring_range: joint_limits) or one [q_min, q_max] pair per joint."""
-    cd = spec.codesign
-    if cd.spring_range == "joint_limits":
-        open_ended = [setup.names[i] for i in range(setup.n) if not (math.isfinite(setup.q_lower[i]) and math.isfinite(setup.q_upper[i]))]
-        problems = [] if not open_ended else [("codesign.spring_range", f"joint(s) {', '.join(open_ended)} have no finite URDF "
-                                               "limits (continuous): give one [q_min, q_max] pair per joint")]  # fmt: skip
-        return setup.q_lower, setup.q_upper, problems
-    if len(cd.spring_range) != setup.n:
-        return None, None, [("codesign.spring_range", f"needs {setup.n} pairs, one per joint (got {len(cd.spring_range)})")]
-    pairs = np.asarray(cd.spring_range, float)
-    return pairs[:, 0], pairs[:, 1], []
 
 
 def _joint_number_problems(field: str, joint: int, names, sprung) -> list[tuple[str, str]]:

@@ -463,6 +463,21 @@ def _waypoint_joints(spec: Spec, robot: Any) -> tuple[np.ndarray, list[str], lis
     return np.array(rows).reshape(len(task.waypoints), robot.n), list(rules.values()), problems
 
 
+def spring_ranges(spec: Spec, setup: TaskSetup) -> tuple[np.ndarray | None, np.ndarray | None, list[tuple[str, str]]]:
+    """(q_min, q_max, problems): each joint's spring range, which also bounds the optimised trajectory (3): the URDF's
+    joint limits (codesign.spring_range: joint_limits) or one [q_min, q_max] pair per joint."""
+    cd = spec.codesign
+    if cd.spring_range == "joint_limits":
+        open_ended = [setup.names[i] for i in range(setup.n) if not (math.isfinite(setup.q_lower[i]) and math.isfinite(setup.q_upper[i]))]
+        problems = [] if not open_ended else [("codesign.spring_range", f"joint(s) {', '.join(open_ended)} have no finite URDF "
+                                               "limits (continuous): give one [q_min, q_max] pair per joint")]  # fmt: skip
+        return setup.q_lower, setup.q_upper, problems
+    if len(cd.spring_range) != setup.n:
+        return None, None, [("codesign.spring_range", f"needs {setup.n} pairs, one per joint (got {len(cd.spring_range)})")]
+    pairs = np.asarray(cd.spring_range, float)
+    return pairs[:, 0], pairs[:, 1], []
+
+
 def speed_needed(spec: Spec, setup: TaskSetup) -> list[tuple[str, str]]:
     """Stop-to-stop moves the velocity limits (3) make impossible on the co-design's grid: say which.
 

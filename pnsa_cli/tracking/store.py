@@ -181,13 +181,18 @@ def attach_referenced_files(data: dict[str, Any], base_dir: Path) -> dict[str, A
 
     The contents become part of the resolved spec, hence of the cache key and of the run's spec.yaml.
     """
-    task = data.get("task")
-    recording = task.get("trajectory") if isinstance(task, dict) else None
-    if isinstance(recording, dict) and isinstance(recording.get("file"), str) and recording.get("columns") is None:
-        path = Path(recording["file"])
-        path = path if path.is_absolute() else base_dir / path
-        recording = {**recording, "columns": read_recording(path, "task.trajectory.file")}
-        data = {**data, "task": {**task, "trajectory": recording}}
+    def with_recording(task: Any, field: str) -> Any:
+        recording = task.get("trajectory") if isinstance(task, dict) else None
+        if isinstance(recording, dict) and isinstance(recording.get("file"), str) and recording.get("columns") is None:
+            path = Path(recording["file"])
+            path = path if path.is_absolute() else base_dir / path
+            return {**task, "trajectory": {**recording, "columns": read_recording(path, field)}}
+        return task
+
+    if "task" in data:
+        data = {**data, "task": with_recording(data["task"], "task.trajectory.file")}
+    if isinstance(data.get("tasks"), list):
+        data = {**data, "tasks": [with_recording(t, f"tasks.{k}.trajectory.file") for k, t in enumerate(data["tasks"])]}
     robot = data.get("robot")
     if isinstance(robot, dict) and isinstance(robot.get("urdf"), str) and robot.get("urdf_xml") is None:
         path = Path(robot["urdf"])

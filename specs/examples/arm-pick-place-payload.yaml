@@ -10,7 +10,7 @@ description: >
   loaded and the empty half of the cycle alike; the effort limits are checked with the payload.
 robot:
   urdf: ../robots/two-link-arm.urdf
-  end_effector: gripper
+  end_effector: end_effector
   springs: all
   velocity_limit: urdf
 task:

@@ -22,7 +22,7 @@ mechanism:
   q_m_max: 0.95
 robot:
   urdf: ../robots/knee.urdf
-  end_effector: ankle
+  end_effector: end_effector
 task:
   period: 1.10                # s, the stride time of the recorded adults (Bovi et al. 2011)
   body_mass: 68.5             # kg, their mean body mass: the file's moments are per kg

@@ -12,7 +12,7 @@
       <inertia ixx="0.05" ixy="0" ixz="0" iyy="0.05" iyz="0" izz="0.005"/>
     </inertial>
   </link>
-  <link name="ankle"/>
+  <link name="end_effector"/>
   <joint name="knee" type="revolute">
     <parent link="thigh"/>
     <child link="shank"/>
@@ -22,7 +22,7 @@
   </joint>
   <joint name="ankle_joint" type="fixed">
     <parent link="shank"/>
-    <child link="ankle"/>
+    <child link="end_effector"/>
     <origin xyz="0 0 -0.43" rpy="0 0 0"/>
   </joint>
 </robot>

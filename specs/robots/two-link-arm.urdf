@@ -27,6 +27,7 @@
       <inertia ixx="0.0002" ixy="0" ixz="0" iyy="0.0002" iyz="0" izz="0.0002"/>
     </inertial>
   </link>
+  <link name="end_effector"/>
   <joint name="shoulder" type="revolute">
     <parent link="base_link"/>
     <child link="upper_arm"/>
@@ -45,5 +46,10 @@
     <parent link="forearm"/>
     <child link="gripper"/>
     <origin xyz="0.35 0 0" rpy="0 0 0"/>
+  </joint>
+  <joint name="tool" type="fixed">
+    <parent link="gripper"/>
+    <child link="end_effector"/>
+    <origin xyz="0.06 0 0" rpy="0 0 0"/>
   </joint>
 </robot>
