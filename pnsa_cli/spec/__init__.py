@@ -14,9 +14,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from pnsa_cli.errors import SpecError
-from pnsa_cli.spec.base import Section, count, quantity
-from pnsa_cli.spec.messages import lookup_field, merge_union_branches, message, path_part
-from pnsa_cli.spec.models import (
+from pnsa_cli.spec.actuator_sections import (
     ACTUATOR_PATHS,
     CALIBRATION_PARAMETERS,
     CALIBRATION_TARGETS,
@@ -25,27 +23,31 @@ from pnsa_cli.spec.models import (
     Calibration,
     CalibrationTarget,
     Cam,
-    Codesign,
     Dynamics,
-    Emulation,
-    EmulationTransmission,
     ExtensionSpring,
-    JointMotor,
     LeafSpring,
-    Limits,
     Mechanism,
     MinimalModel,
-    RobotModel,
     SeaGrid,
     SliderMotion,
+    Stance,
+    Step,
+    Swing,
+    Unknown,
+)
+from pnsa_cli.spec.base import Section, count, quantity
+from pnsa_cli.spec.messages import lookup_field, merge_union_branches, message, path_part
+from pnsa_cli.spec.models import (
+    Codesign,
+    Emulation,
+    EmulationTransmission,
+    JointMotor,
+    Limits,
+    RobotModel,
     Spec,
     Spool,
     SpoolJoint,
-    Stance,
-    Step,
     StiffnessConstraint,
-    Swing,
-    Unknown,
 )
 from pnsa_cli.spec.overrides import apply_overrides, apply_overrides_partly, json_schema, resolved_dict, section_values, set_value
 from pnsa_cli.spec.task_section import Payload, Pose, RecordedTrajectory, Task, Waypoint
