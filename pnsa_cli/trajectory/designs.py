@@ -223,7 +223,7 @@ def compare_designs(
     v_max = None if v_max is None else np.broadcast_to(np.asarray(v_max, float), (robot.n,)).copy()
     grid = time_grid(T, n_t, n_gauss)
     par = parameterize(robot.n, grid, windows, periodic=periodic)
-    X0 = initial_trajectory(windows, grid)
+    X0 = initial_trajectory(windows, grid, periodic=periodic)
     lam = np.broadcast_to(np.asarray(lam_nonlinear, float), (robot.n,)).copy()
     costs = {d: TrajectoryCost(robot, grid, spring_options(d, q_min, q_max, n_spring, lam, sprung)) for d in DESIGNS}
     ranges = {d: (q_min, q_max) for d in DESIGNS}

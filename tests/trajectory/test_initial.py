@@ -1,5 +1,7 @@
 """The initial trajectory (stated reading of Fig. 3): rest in each window, joint-space smoothstep between."""
 
+import contextlib
+
 import numpy as np
 import pytest
 
@@ -44,3 +46,34 @@ def test_overlapping_windows_rejected(robot):
     bad = [W[0], replace(W[1], t1=1.0)]
     with pytest.raises(ValueError, match="overlap"):
         initial_trajectory(bad, time_grid(20.0, 20, 2))
+
+
+@pytest.mark.parametrize("q_end", [0.5, 0.5000001, 0.9])
+def test_non_periodic_ends_may_differ_by_any_amount(q_end):
+    """Issue 22 (nonperiodic-ends-differ, -nearly-equal): with periodic=False the last window's angles are its own, even
+    1e-7 from the first's (np.allclose took those as equal and copied the node at 0 onto the node at T), and X meets
+    the non-periodic constraints exactly."""
+    from pnsa_cli.trajectory.hermite_traj import StopWindow, parameterize
+
+    W = [StopWindow(0.0, 0.0, np.array([0.5]), "p1"), StopWindow(0.5, 0.5, np.array([0.9]), "p2"),
+         StopWindow(1.0, 1.0, np.array([q_end]), "p3")]  # fmt: skip
+    g = time_grid(1.0, 4, 2)
+    X = initial_trajectory(W, g, periodic=False)
+    q, qd, _ = evaluate(X, 1, g, np.array([0.0, 0.5, 1.0]))
+    assert q[:, 0].tolist() == [0.5, 0.9, q_end]
+    assert np.all(qd == 0.0)
+    parameterize(1, g, W, periodic=False).z_of(X)  # raises if X misses a window
+    with pytest.raises(ValueError, match="not periodic") if q_end != 0.5 else contextlib.nullcontext():
+        initial_trajectory(W, g)
+
+
+def test_non_periodic_rests_before_the_first_and_after_the_last_window():
+    """Without periodicity no segment wraps around t = T: the joints rest at the first window's angles before it and at
+    the last window's after it."""
+    from pnsa_cli.trajectory.hermite_traj import StopWindow
+
+    W = [StopWindow(0.25, 0.25, np.array([0.2]), "p1"), StopWindow(0.5, 0.5, np.array([0.7]), "p2")]
+    g = time_grid(1.0, 4, 2)
+    q, qd, _ = evaluate(initial_trajectory(W, g, periodic=False), 1, g, np.array([0.0, 0.1, 0.6, 0.9, 1.0]))
+    assert q[:, 0].tolist() == [0.2, 0.2, 0.7, 0.7, 0.7]
+    assert np.all(qd == 0.0)
