@@ -129,6 +129,8 @@ def optimize_trajectory(
     z0 = par.z_of(X0)
     A, b = trajectory_constraints(par, q_lower, q_upper, v_max)
     E = par.E
+    if par.n_free == 0:
+        return _only_trajectory(cost, par)
     if method == "newton":
         return _optimize_newton(cost, par, z0, A, b, maxiter, ftol, progress, incumbent)
 
@@ -174,6 +176,26 @@ def optimize_trajectory(
         history=np.array(history),
         C_start=float(C_start),
         violation=viol,
+        peak_speed=peak_speed(X, par.n_joints, par.grid),
+    )
+
+
+def _only_trajectory(cost: TrajectoryCost, par: Parameterization) -> OptimizationResult:
+    """The stop windows (and periodicity) fix every node: the one trajectory they allow is the optimum, converged
+    without an iteration (an SQP over no variable has nothing to do; its Hessian scale was a max over nothing)."""
+    X = par.X_of(np.zeros(0))
+    final = cost.evaluate(X, gradient=True)
+    return OptimizationResult(
+        X=X,
+        result=final,
+        converged=True,
+        message="no free trajectory parameter: the stop windows fix every node, so the trajectory they allow is optimal",
+        n_iter=0,
+        n_fev=1,
+        n_jev=1,
+        history=np.zeros(0),
+        C_start=float(final.C),
+        violation=0.0,
         peak_speed=peak_speed(X, par.n_joints, par.grid),
     )
 

@@ -221,3 +221,22 @@ def test_rest_to_rest_reach_under_a_velocity_bound_is_v_times_gap_minus_two_thir
 
     assert feasible(threshold * (1 + 1e-6))
     assert not feasible(threshold * (1 - 1e-6))
+
+
+@pytest.mark.parametrize("method", ["newton", "slsqp"])
+def test_windows_that_fix_every_node_leave_the_one_trajectory_they_allow(setup, method):
+    """Issue 22 (every-node-fixed): windows on every node leave no free parameter; the SQP had nothing to reduce its
+    Hessian scale over. The optimum is the only trajectory allowed (the initial one), converged, without iterating."""
+    from dataclasses import replace
+
+    robot, W, _, _, _ = setup
+    g = time_grid(1.0, 4, 2)
+    fixed = [replace(W[0], t1=0.0, t2=0.25), replace(W[1], t1=0.5, t2=0.75), replace(W[0], name="p1 again", t1=1.0, t2=1.0)]
+    par = parameterize(3, g, fixed)
+    assert par.n_free == 0
+    X0 = initial_trajectory(fixed, g)
+    cost = TrajectoryCost(robot, g, spring_options("nonlinear", robot.q_lower, robot.q_upper, 2, 0.2))
+    opt = optimize_trajectory(cost, par, X0, robot.q_lower, robot.q_upper, v_max=np.full(3, 10.0), method=method)
+    assert opt.converged and opt.n_iter == 0, opt.message
+    np.testing.assert_array_equal(opt.X, X0)
+    assert opt.result.C == opt.C_start == cost.evaluate(X0).C
