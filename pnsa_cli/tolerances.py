@@ -20,6 +20,12 @@ HERMITE_RANGE_REL_TOL = 1e-9
 # when a pivoted-QR diagonal falls below this times ||A|| + sqrt(mu) ||L||; rounding alone gives
 # ~1e-15 of that, true directions stay >~1e-6 of it up to lambda ~ 1e14.
 SPRING_RANK_RTOL = 1e-10
+# A joint whose trajectory samples span at most this fraction of its spring range (3 urad of a 3 rad range, 0.2 um
+# of 0.2 m) holds its spring at one angle: the samples give its torque there and no stiffness. The least-squares
+# slope over such a span is the torque the trajectory's timing explains divided by it (a 1e-8 rad hair gave
+# 1e8 Nm/rad springs), not a property of any spring; the profile is then the constant one (springs/cost.py).
+# Joints that move at all in a design move by far more (the paper arm's by > 1 rad).
+SPRING_REST_RTOL = 1e-6
 # OSQP only guesses the active set of the stiffness QP (the exact solve follows), so a modest
 # accuracy suffices; the problem is whitened (P = I), so ADMM converges in tens of iterations.
 QP_OSQP_EPS = 1e-7

@@ -72,7 +72,7 @@ import scipy.linalg
 
 from pnsa_cli.errors import NumericsError
 from pnsa_cli.springs.hermite import hermite_basis, locate, node_positions
-from pnsa_cli.tolerances import SPRING_RANK_RTOL
+from pnsa_cli.tolerances import SPRING_RANK_RTOL, SPRING_REST_RTOL
 
 
 @dataclass(frozen=True)
@@ -413,6 +413,35 @@ def _unvisited_intervals(terms: SpringCostTerms, i: int) -> list[int]:
     return [int(k) for k in np.flatnonzero(w <= 0)]
 
 
+def at_rest(terms: SpringCostTerms, i: int) -> bool:
+    """Whether the samples hold joint i at one angle: they span at most SPRING_REST_RTOL of its spring range."""
+    q = terms.q[:, i]
+    return bool(np.max(q) - np.min(q) <= SPRING_REST_RTOL * (terms.grid.q_max[i] - terms.grid.q_min[i]))
+
+
+def rest_angle(terms: SpringCostTerms, i: int) -> float:
+    """The angle q_i of a joint at rest (the middle of its samples' span; the angle itself when they are equal)."""
+    q = terms.q[:, i]
+    return 0.5 * (float(np.min(q)) + float(np.max(q)))
+
+
+def _least_stiff_rows(M: np.ndarray, rhs: np.ndarray, L: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """[M; scale B], [rhs; 0]: the stacked system of one spring with rows B that fix the directions M leaves
+    undetermined (its right singular vectors N below SPRING_RANK_RTOL scale) to the profile of least curvature and
+    stiffness, min ||L y||^2 + sum_j (s_j dq)^2 over y + N c: B = U^T D with D = [L; the node slopes of (25)] and U an
+    orthonormal basis of the range of D N. B y = 0 can be met by the free c alone, so the least-squares solution of
+    the stacked system keeps every direction M determines and is that least stiff one; a joint that rests at one
+    angle gets the constant spring w_i = its weighted mean u0_i there (the lambda -> inf limit: linear_spring_fit)."""
+    nb = M.shape[1]
+    _, sv, Vt = scipy.linalg.svd(M, full_matrices=False)
+    N = Vt[sv <= SPRING_RANK_RTOL * scale].T
+    slopes = np.zeros((nb // 2, nb))
+    slopes[np.arange(nb // 2), 2 * np.arange(nb // 2) + 1] = 1.0  # (25): y = [f_1, s_1 dq, ...]
+    D = np.vstack([L, slopes])
+    U = scipy.linalg.orth(D @ N)
+    return np.vstack([M, scale * (U.T @ D)]), np.concatenate([rhs, np.zeros(U.shape[1])])
+
+
 def optimal_springs(terms: SpringCostTerms, lambdas=None, has_spring: Sequence[bool] | None = None) -> SpringDesign:
     """Optimal spring parameters Y* = (K + G)^{-1} Z (44)/(62) by stacked least squares, and C* (45)/(62).
 
@@ -427,8 +456,9 @@ def optimal_springs(terms: SpringCostTerms, lambdas=None, has_spring: Sequence[b
 
     Returns
     -------
-    SpringDesign. Raises NumericsError when K + G is singular for a spring (its profile is not
-    determined by the samples, e.g. lambda_i = 0 and no sample in some spring interval).
+    SpringDesign. A joint that the samples hold at one angle (at_rest) leaves its spring undetermined but for its value
+    there: it gets the least stiff profile (_least_stiff_rows), the constant least-squares spring, whatever lambda_i.
+    Raises NumericsError when K + G is singular otherwise (lambda_i = 0 and no sample in some spring interval).
     """
     grid = terms.grid
     n, nb = grid.n_joints, grid.block_size
@@ -443,6 +473,9 @@ def optimal_springs(terms: SpringCostTerms, lambdas=None, has_spring: Sequence[b
             continue
         A_i = terms.design[i]
         b_i = terms.target[:, i]
+        rest = at_rest(terms, i)
+        if rest:  # the samples at the one angle the joint holds: they determine w_i there, and nothing else
+            A_i = np.sqrt(terms.weights)[:, None] * grid.basis(i, np.full(terms.q.shape[0], rest_angle(terms, i)))
         if mu[i] > 0:
             M = np.vstack([np.sqrt(mu[i]) * L, A_i])  # heavy penalty rows first (row sorting)
             rhs = np.concatenate([np.zeros(L.shape[0]), b_i])
@@ -450,20 +483,25 @@ def optimal_springs(terms: SpringCostTerms, lambdas=None, has_spring: Sequence[b
             M, rhs = A_i, b_i
         if M.shape[0] < nb:
             raise NumericsError(
-                f"spring of joint {i}: {M.shape[0]} samples cannot determine its {nb} parameters; "
+                f"spring of joint {i + 1}: {M.shape[0]} samples cannot determine its {nb} parameters; "
                 "refine the time grid or set lambda > 0"
             )
         Qf, R, p = scipy.linalg.qr(M, mode="economic", pivoting=True)
         scale = np.linalg.norm(A_i) + np.sqrt(mu[i]) * np.linalg.norm(L)
+        if np.min(np.abs(np.diag(R))) <= SPRING_RANK_RTOL * scale and (rest or mu[i] > 0):
+            # with lambda_i > 0 only the slope of an affine profile can escape both the penalty (its null space) and
+            # the samples, and only when they sit (to rounding) at one angle
+            M, rhs = _least_stiff_rows(M, rhs, L, scale)
+            Qf, R, p = scipy.linalg.qr(M, mode="economic", pivoting=True)
         if np.min(np.abs(np.diag(R))) <= SPRING_RANK_RTOL * scale:
-            missing = _unvisited_intervals(terms, i)
+            missing = [k + 1 for k in _unvisited_intervals(terms, i)]
             where = (
-                f"no trajectory sample in spring interval(s) {missing} of [{grid.q_min[i]}, {grid.q_max[i]}] rad"
+                f"no trajectory sample in its spring interval(s) {missing} of {grid.n_intervals}"
                 if missing
                 else "the samples do not determine the profile"
             )
             raise NumericsError(
-                f"K + G is singular for the spring of joint {i}: {where}; set lambda_{i} > 0 or shrink the range"
+                f"K + G is singular for the spring of joint {i + 1}: {where}; set lambda_{i + 1} > 0 or shrink the range"
             )
         c = Qf.T @ rhs
         Y[i * nb + p] = scipy.linalg.solve_triangular(R, c, lower=False)  # (44)/(62) via R y[p] = Q^T rhs
@@ -503,8 +541,9 @@ def linear_spring_fit(terms: SpringCostTerms, has_spring: Sequence[bool] | None 
     """Least-squares affine springs: min over (c_i, b_i) of 1/2 sum_k w_k (u0_i - c_i - b_i (q_i - q_ref_i))^2.
 
     This is the lambda_i -> inf limit of optimal_springs (affine profiles are the null space of Q), i.e.
-    Table 2's "optimal linear spring". Raises NumericsError if a joint's samples take a single value
-    (stiffness undetermined).
+    Table 2's "optimal linear spring". A joint whose samples take a single value (at_rest) leaves the
+    stiffness undetermined: its spring is the least stiff of the fits, the constant c_i = weighted mean of u0_i
+    (b_i = 0), as optimal_springs chooses for it.
     """
     grid = terms.grid
     n, nb = grid.n_joints, grid.block_size
@@ -520,9 +559,10 @@ def linear_spring_fit(terms: SpringCostTerms, has_spring: Sequence[bool] | None 
         dqs = (terms.q[:, i] - q_ref[i]) / (0.5 * (grid.q_max[i] - grid.q_min[i]))  # in [-1, 1]
         M = sw[:, None] * np.stack([np.ones_like(dqs), dqs], axis=1)
         Qf, R = np.linalg.qr(M)
-        if abs(R[1, 1]) <= SPRING_RANK_RTOL * np.linalg.norm(M):
-            raise NumericsError(f"linear spring of joint {i}: the trajectory does not move joint {i}")
-        coef = scipy.linalg.solve_triangular(R, Qf.T @ terms.target[:, i])
+        if at_rest(terms, i) or abs(R[1, 1]) <= SPRING_RANK_RTOL * np.linalg.norm(M):  # the trajectory does not move joint i
+            coef = np.array([float(sw @ terms.target[:, i]) / float(sw @ sw), 0.0])
+        else:
+            coef = scipy.linalg.solve_triangular(R, Qf.T @ terms.target[:, i])
         offset[i] = coef[0]
         slope[i] = coef[1] / (0.5 * (grid.q_max[i] - grid.q_min[i]))
         nodes = grid.nodes(i)

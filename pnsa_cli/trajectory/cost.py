@@ -459,7 +459,11 @@ class TrajectoryCost:
             Cxc = self._scatter_xy(M) @ T
             Cyy = (psi * wts[:, None]).T @ psi + (mu[i] * Q if self.springs.kind == "nonlinear" else 0.0)  # K_i + G_i
             Ccc = T.T @ Cyy @ T
-            H -= Cxc @ scipy.linalg.solve(Ccc, Cxc.T, assume_a="sym")
+            # a joint the task (nearly) does not move leaves Ccc singular to rounding (its spring's slope, which the
+            # springs package then fixes at zero stiffness): the minimum-norm solve, the inner problem not moving that way
+            rounding = Ccc.shape[0] * np.finfo(float).eps
+            H -= Cxc @ (scipy.linalg.solve(Ccc, Cxc.T, assume_a="sym") if np.linalg.cond(Ccc) * rounding < 1.0
+                        else scipy.linalg.lstsq(Ccc, Cxc.T, cond=rounding)[0])  # fmt: skip
         return 0.5 * (H + H.T)
 
     def __call__(self, X: np.ndarray) -> float:

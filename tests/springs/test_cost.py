@@ -312,7 +312,7 @@ def test_uncovered_spring_interval_raises_unless_penalised():
     t, w = gauss_legendre_grid(np.linspace(0, T, 41), 3)
     q = (-1.0 + 0.9 * (1 - np.cos(2 * np.pi * t / T)) / 2)[:, None]
     terms = spring_cost_terms(q, np.sin(t)[:, None], w, grid)
-    with pytest.raises(NumericsError, match=r"joint 0.*interval\(s\) \[2, 3\]"):
+    with pytest.raises(NumericsError, match=r"joint 1: no trajectory sample in its spring interval\(s\) \[3, 4\] of 4; set lambda_1 > 0"):
         optimal_springs(terms, 0.0)
     d = optimal_springs(terms, 0.1)  # the curvature penalty determines the profile where no sample is
     assert np.all(np.isfinite(d.Y))
@@ -356,3 +356,54 @@ def test_envelope_theorem_gradient():
         u = u0[:, 0] - spring_torque(Y, q, grid)[:, 0]
         g_chain = np.sum(w * u * (du0 - spring_torque(Y, q, grid, 1)[:, 0] * dq))
         np.testing.assert_allclose(g_chain, g_fixed, rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.parametrize("hair", [0.0, 1e-8])
+@pytest.mark.parametrize("lam", [0.0, 0.2, 1e6])
+def test_a_joint_at_rest_gets_the_constant_least_squares_spring(hair, lam):
+    """Issue 22 (sprung-joint-the-task-does-not-move, -moved-by-a-hair): a joint the samples hold at one angle (or within
+    SPRING_REST_RTOL of its range) fixes its spring's torque there and no stiffness; every design then takes the least
+    stiff profile, the constant c = (sum_k w_k u0_k) / (sum_k w_k) (the least-squares constant), and a finite C*. Before,
+    the linear fit raised with a 0-based joint, the penalised design raised 'K + G is singular' for lambda > 0, and a
+    1e-8 rad hair gave a least-squares stiffness of ~1e8 Nm/rad (the timing of u0 read through a joint that stands still)."""
+    from pnsa_cli.springs import qp
+
+    moving = make_grid(4)  # joint 1 covers every interval, so lambda = 0 determines its spring
+    grid = SpringGrid([moving.q_min[0], -1.5], [moving.q_max[0], 1.5], 4)
+    t, w = gauss_legendre_grid(np.linspace(0, T, 41), 3)
+    q = q_fun(t)
+    q[:, 1] = 0.5 + hair * np.sin(2 * np.pi * t / T)
+    u0 = u0_fun(t)
+    terms = spring_cost_terms(q, u0, w, grid)
+    c = float(w @ u0[:, 1]) / float(w.sum())
+    qq = np.stack([np.zeros(9), np.linspace(-1.5, 1.5, 9)], axis=1)
+    C_const = 0.5 * float(w @ (u0[:, 1] - c) ** 2)
+    lin = linear_spring_fit(terms)
+    assert lin.slope[1] == 0.0 and lin.offset[1] == pytest.approx(c, rel=1e-14)
+    unsprung = linear_spring_fit(terms, has_spring=[True, False]).C_star  # joint 2 carries its whole u0
+    assert lin.C_star == pytest.approx(unsprung - 0.5 * float(w @ u0[:, 1] ** 2) + C_const, rel=1e-12)
+    d = optimal_springs(terms, lam)
+    np.testing.assert_allclose(spring_torque(d.Y, qq, grid)[:, 1], c, rtol=1e-9)
+    np.testing.assert_allclose(spring_torque(d.Y, qq, grid, 1)[:, 1], 0.0, atol=1e-9 * abs(c))
+    # the joint that moves is designed as before (decoupled, (29))
+    np.testing.assert_allclose(d.Y[grid.block(0)], optimal_springs(terms, lam, has_spring=[True, False]).Y[grid.block(0)], rtol=1e-12)
+    # the factor the stiffness-constrained QP re-uses is that of the least stiff design: its optimum is d.Y, and a
+    # stiffness bound on the resting joint can be met (at a cost)
+    np.testing.assert_allclose(d.factor.params_from_v(d.factor.v0), d.Y, rtol=1e-12, atol=1e-12 * np.abs(d.Y).max())
+    cons = qp.stiffness_constraints(grid, [[], [0.5]], [[], [2.0]])
+    con = qp.StiffnessConstrainedSprings.for_grid(grid, cons).solve_design(d)
+    assert -spring_torque(con.Y, np.array([[0.0, 0.5]]), grid, 1)[0, 1] == pytest.approx(2.0, rel=1e-6)
+
+
+def test_a_joint_that_moves_a_little_more_than_at_rest_is_fitted_by_least_squares():
+    """Above SPRING_REST_RTOL of its range a joint's motion determines its spring as before: the linear fit is the
+    weighted least-squares line through its samples."""
+    from pnsa_cli.tolerances import SPRING_REST_RTOL
+
+    grid = SpringGrid([-1.0], [1.0], 2)
+    t, w = gauss_legendre_grid(np.linspace(0, T, 41), 3)
+    s = np.sin(2 * np.pi * t / T)
+    q = (0.2 + 10 * SPRING_REST_RTOL * s)[:, None]
+    u0 = (1.0 + 3.0 * s)[:, None]
+    lin = linear_spring_fit(spring_cost_terms(q, u0, w, grid))
+    assert lin.slope[0] == pytest.approx(3.0 / (10 * SPRING_REST_RTOL), rel=1e-6)

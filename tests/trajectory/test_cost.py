@@ -163,3 +163,31 @@ def test_rnea_lagrangian_hessian_matches_second_differences_of_rnea(name):
         assert np.abs(H[s] - ref).max() < 1e-5 * scale, (name, s, np.abs(H[s] - ref).max() / scale)
         # the (qd, qd) block is not zero: the Christoffel term is exercised
         assert np.abs(ref[n : 2 * n, n : 2 * n]).max() > 1e-2 * scale
+
+
+@pytest.mark.parametrize("hair", [0.0, 1e-8])
+@pytest.mark.parametrize("kind", ["nonlinear", "linear"])
+def test_hessian_of_a_design_whose_sprung_joint_rests(setup, kind, hair):
+    """Issue 22 (sprung-joint-moved-by-a-hair): a sprung joint the trajectory holds (or moves by 1e-8 rad) leaves the
+    inner spring problem's Ccc = T^T (K + G) T singular to rounding (its spring's slope); the Hessian eliminates only
+    what the springs determine (a minimum-norm solve) and is finite and symmetric, with no LinAlgError or
+    ill-conditioning warning (scipy's solve raised or warned there)."""
+    import warnings
+
+    from pnsa_cli.trajectory.hermite_traj import node_vector, split_X
+
+    robot, g, _, _, X = setup
+    x = split_X(X, 3, g).copy()
+    still = 0.5 * (robot.q_lower[1] + robot.q_upper[1])
+    q_nodes, v_nodes = x[:, 0::2].T.copy(), x[:, 1::2].T / g.dt
+    q_nodes[:, 1] = still + hair * np.sin(2 * np.pi * g.t_nodes / g.T)
+    v_nodes[:, 1] = hair * 2 * np.pi / g.T * np.cos(2 * np.pi * g.t_nodes / g.T)
+    Xr = node_vector(q_nodes, v_nodes, g.dt)
+    cost = TrajectoryCost(robot, g, _options(robot, kind))
+    r = cost.evaluate(Xr)
+    assert np.all(np.isfinite(r.w)) and np.ptp(r.w[:, 1]) <= 1e-9 * np.abs(r.w[:, 1]).max()  # the constant spring
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        H = cost.hessian(Xr)
+    assert np.all(np.isfinite(H))
+    np.testing.assert_array_equal(H, H.T)
