@@ -335,11 +335,26 @@ def _slopes(q_j, q_m, f_q, f_qm, reachable, tr: Transmission, slider: SliderDriv
     return out
 
 
+def _second_derivative(dw, x: float, h: float, lo: float, hi: float) -> float:
+    """w''(x) from w' by differences of step h [rad] that stay inside [lo, hi] (x in it): central where x -+ h both lie
+    inside, else the one-sided three-point rule (-3 w'(x) + 4 w'(x +- h) - w'(x +- 2h)) / (+-2h), second order as well;
+    h shrinks to a third of a range shorter than 3 h."""
+    def d(v):
+        return float(np.asarray(dw(np.array([v])), float)[0])
+
+    h = min(h, (hi - lo) / 3.0)
+    if x - h >= lo and x + h <= hi:
+        return (d(x + h) - d(x - h)) / (2 * h)
+    s = h if x - h < lo else -h
+    return (-3.0 * d(x) + 4.0 * d(x + s) - d(x + 2 * s)) / (2 * s)
+
+
 class _Problem:
     """One emulation problem: the spring, the PNSA, and the solves shared by the steps below."""
 
-    def __init__(self, w, dw, tr, slider, exact, spline, k_load):
+    def __init__(self, w, dw, tr, slider, exact, spline, k_load, q_j_range):
         self.w, self.dw, self.tr, self.slider, self.exact, self.spline, self.k_load = w, dw, tr, slider, exact, spline, k_load
+        self.q_j_range = q_j_range  # where w and dw are asked for (the spring may end there)
         # C.6 for this map: does the slider leave the torque at the origin unchanged? (the exact PNSA's
         # leaf is straight at q = 0 for every q_m; a synthetic map need not be)
         qm = np.linspace(slider.q_m_min, slider.q_m_max, 5)
@@ -394,9 +409,10 @@ class _Problem:
     def _origin_slope(self, q_j, q_m):
         """dq_m/dq_j at the origin from the second-order expansion of tau_j = w: with x = q_j - q_j0,
         n_t^2 f_q(0, q_m) + n_t^3 x f_qq / 2 = w' + w'' x / 2, so q_m' = (w'' - n_t^3 f_qq) / (2 n_t^2 f_{q q_m})
-        (spline derivatives, w'' by a central difference of w'); 0 where f_{q q_m} = 0."""
+        (spline derivatives, w'' by a central difference of w', one-sided of the same order where the origin lies within
+        a step of an end of the covered range: the spring may end there); 0 where f_{q q_m} = 0."""
         tr, h = self.tr, tol.EMU_ORIGIN_FD_STEP
-        w2 = float((np.asarray(self.dw(np.array([q_j + h])), float)[0] - np.asarray(self.dw(np.array([q_j - h])), float)[0]) / (2 * h))
+        w2 = _second_derivative(self.dw, q_j, h, *self.q_j_range)
         fqq = float(self.spline.torque_derivative(0.0, q_m, dq=2))
         fqqm = float(self.spline.torque_derivative(0.0, q_m, dq=1, dq_m=1))
         return 0.0 if fqqm == 0.0 else (w2 - tr.n_t**3 * fqq) / (2 * tr.n_t**2 * fqqm)
@@ -492,7 +508,7 @@ def emulate_spring(
         )
     if slider.q_m_min < spline.q_m_range[0] or slider.q_m_max > spline.q_m_range[1]:
         raise NumericsError(f"slider range [{slider.q_m_min}, {slider.q_m_max}] exceeds the torque map's q_m range {spline.q_m_range}")
-    prob = _Problem(w, dw_dq, tr, slider, exact, spline, load_stiffness)
+    prob = _Problem(w, dw_dq, tr, slider, exact, spline, load_stiffness, (lo, hi))
     nodes = prob.solve(np.linspace(lo, hi, int(n_points)))
     # the tolerances' torque scale: the PNSA's joint torque over the covered range and slider range
     Q, QM = np.meshgrid(nodes.q_j, np.linspace(slider.q_m_min, slider.q_m_max, 7), indexing="ij")

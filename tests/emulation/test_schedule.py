@@ -136,6 +136,47 @@ def test_origin_node_matches_the_stiffness(minimal):
     np.testing.assert_allclose(s.q_m_at(x), exact, rtol=0, atol=tol.EMU_INTERP_QM_ATOL)
 
 
+def test_origin_at_the_end_of_the_covered_range_is_differenced_inside_it(minimal):
+    """Issue 22 (emulation-origin-at-the-range-edge): the origin's slope needs w'' by a difference of w'; with the
+    origin at an end of the covered range (the joint offset at the spring's limit, which the task reaches) the central
+    difference stepped past the spring's end, where its interpolant raises. It is one-sided there: the origin node is
+    that of the same spring covered on both sides, and the table follows the closed-form roots."""
+    m, sp = minimal
+    w_all, dw_all = cubic_spring(1.0, 0.5)
+
+    def inside(f):
+        def g(q):
+            q = np.asarray(q, float)
+            if np.any((q < 0.0) | (q > 0.8)):
+                raise ValueError(f"{q} lies outside the interpolation range [0.0, 0.8]")
+            return f(q)
+        return g
+
+    drive = SliderDrive(L0=m.L0, q_m_max=1.0, q_m_min=0.0, efficiency=0.81, hold_loss=0.0)
+    edge = emulate_spring(inside(w_all), inside(dw_all), (0.0, 0.8), ONE, drive, m, sp, n_points=9)
+    both = emulate_spring(w_all, dw_all, (-0.8, 0.8), ONE, drive, m, sp, n_points=17)
+    i, k = np.argmin(np.abs(edge.q_j)), np.argmin(np.abs(both.q_j))
+    assert edge.q_j[i] == both.q_j[k] == 0.0
+    assert edge.q_m[i] == pytest.approx(both.q_m[k], abs=1e-12)
+    assert edge.reachable.all() and edge.resolved.all()
+    x = RNG.uniform(1e-3, 0.8, 200)
+    np.testing.assert_allclose(edge.q_m_at(x), m.root(x, w_all(x)), rtol=0, atol=tol.EMU_INTERP_QM_ATOL)
+
+
+@pytest.mark.parametrize("x", [0.0, 0.5e-4, 0.5, 1.0 - 0.5e-4, 1.0])
+def test_second_derivative_of_the_spring_stays_in_its_range(x):
+    """Central differences inside, the one-sided three-point rule within a step of an end: both exact for a quadratic
+    w' (w'' = 6 q - 2 of w' = 3 q^2 - 2 q + 1), and never asked outside [0, 1]."""
+    from pnsa_cli.emulation.schedule import _second_derivative
+
+    def dw(q):
+        assert np.all((q >= 0.0) & (q <= 1.0)), q
+        return 3 * q**2 - 2 * q + 1
+
+    assert _second_derivative(dw, x, 1e-4, 0.0, 1.0) == pytest.approx(6 * x - 2, abs=1e-9)
+    assert _second_derivative(dw, x, 0.5, 0.0, 1.0) == pytest.approx(6 * x - 2, abs=1e-12)  # h cut to a third
+
+
 def test_joint_range_outside_the_map_is_a_numerics_error(minimal):
     m, sp = minimal
     w, dw = cubic_spring(1.0, 0.0)
