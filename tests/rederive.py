@@ -186,6 +186,9 @@ def _emulation(run_dir: Path, spec: dict, problems: list[str]) -> None:
     if not checks:
         return
     sched = _table(run_dir, "emulation", "schedule")
+    if "emulation_realisable" in checks:
+        _unrealisable_emulation(run_dir, spec, checks, problems)
+        return
     for prefix, law in _LAWS.items():
         rows = sched[sched.schedule == law]
         for name, (column, absolute) in _SLIDER.items():
@@ -204,6 +207,25 @@ def _emulation(run_dir: Path, spec: dict, problems: list[str]) -> None:
         _status(problems, "emulation.emulation_residual", checks["emulation_residual"], res > checks["emulation_residual"].limit)
     if "stable_branch" in checks:
         _same(problems, "emulation.stable_branch", checks["stable_branch"], float(emu.k_joint.min()))
+
+
+def _unrealisable_emulation(run_dir: Path, spec: dict, checks: dict, problems: list[str]) -> None:
+    """No emulation exists: no table has rows and no other check is listed; an auto offset failed because the
+    co-designed spring never meets the preload on the task, so its samples in the trajectory table may not cross it."""
+    rows = {t: len(_table(run_dir, "emulation", t)) for t in ("schedule", "nodes", "comparison")}
+    if any(rows.values()):
+        problems.append(f"emulation.emulation_realisable fails, yet its tables have rows: {rows}")
+    if set(checks) != {"emulation_realisable"}:
+        problems.append(f"emulation.emulation_realisable fails, yet the emulation has other checks: {sorted(checks)}")
+    em = spec["emulation"]
+    if em["transmission"].get("joint_offset") == "auto":
+        lim = _table(run_dir, "codesign", "limits").set_index("name")
+        traj = _table(run_dir, "codesign", "trajectory")
+        sel = traj[(traj.design == em["design"]) & (traj.trajectory == em["trajectory"]) & (traj.joint == int(lim.loc[em["joint"], "joint"]))]
+        gap = sel.w.to_numpy(float) - float(em["transmission"]["preload"])
+        if np.any(gap <= 0) and np.any(gap >= 0):
+            problems.append("emulation.emulation_realisable fails for want of an angle where w meets the preload, yet the trajectory "
+                            "table's w crosses it")
 
 
 def _limit_given(spec: dict, check_name: str) -> bool:

@@ -34,7 +34,7 @@ from pnsa_cli.emulation.energy import (
 from pnsa_cli.emulation.maps import ExactComposite, SliderDrive, SplineMap, Transmission
 from pnsa_cli.emulation.programmable import ProgrammableResult, optimise_programmable
 from pnsa_cli.emulation.schedule import SpringSchedule, emulate_spring
-from pnsa_cli.errors import NumericsError, SpecError
+from pnsa_cli.errors import DesignInfeasible, NumericsError
 from pnsa_cli.mechanisms.composite import CompositeModel
 from pnsa_cli.papers import braun2018
 from pnsa_cli.results import Check, Metric, StageOutput, Table
@@ -49,7 +49,7 @@ from pnsa_cli.stages.codesigned import (
     sprung_joints,
     trajectory_nodes,
 )
-from pnsa_cli.stages.common import Stage
+from pnsa_cli.stages.common import Stage, design_outcome
 from pnsa_cli.stages.task import TaskSetup, robot_of
 from pnsa_cli.tolerances import EMU_EXACT_CHECK_POINTS, EMU_EXACT_CHECK_RTOL, EMU_LIMIT_RTOL, EMU_MAP_MARGIN
 from pnsa_cli.trajectory.cost import TrajectoryCost
@@ -92,7 +92,7 @@ def _setup(spec: Spec, inputs: dict[str, StageOutput]) -> _Setup:
     law = TimeLaw(rows.t.to_numpy(), rows.q.to_numpy(), rows.qd.to_numpy(), rows.u0.to_numpy(), rows.weight.to_numpy(),
                   float(spec.task.period))
     L0 = calibrated_params(inputs["calibration"])[0].L0
-    lo, hi = (em.slider_range if em.slider_range is not None else (0.0, spec.mechanism.q_m_max))
+    lo, hi = _slider_range(spec)
     if em.slider_efficiency is not None:
         eta, source = em.slider_efficiency, "emulation.slider_efficiency"
     elif spec.dynamics is not None:
@@ -113,17 +113,22 @@ def _setup(spec: Spec, inputs: dict[str, StageOutput]) -> _Setup:
     )  # fmt: skip
 
 
+def _slider_range(spec: Spec) -> tuple[float, float]:
+    """[q_m_min, q_m_max] the schedule may use: emulation.slider_range, else the mechanism's whole range."""
+    em = spec.emulation
+    return em.slider_range if em.slider_range is not None else (0.0, spec.mechanism.q_m_max)
+
+
 def _auto_offset(w, q_range: tuple[float, float], preload: float) -> float:
     """The joint angle in the task's range where w(q_j) = preload (the zero nearest the range's middle): there an
     unpreloaded PNSA's torque, which vanishes at its origin for every slider position (C.6), can meet w."""
     q = np.linspace(*q_range, 2001)
     g = w(q) - preload
     flips = np.flatnonzero(np.sign(g[:-1]) * np.sign(g[1:]) <= 0)
-    if flips.size == 0:
-        raise SpecError([("emulation.transmission.joint_offset",
-                          f"auto needs a joint angle where the spring's torque equals the preload {preload:g} Nm, but w runs "
-                          f"{g.min() + preload:.4g}..{g.max() + preload:.4g} Nm over the task's {q_range[0]:.3f}..{q_range[1]:.3f} rad: "
-                          "set a preload inside that range or give the offset")])  # fmt: skip
+    if flips.size == 0:  # the co-designed spring decides it: a design outcome, not a spec error (issue 22)
+        raise DesignInfeasible(f"emulation.transmission.joint_offset: auto needs a joint angle where the spring's torque equals the "
+                               f"preload {preload:g} Nm, but w runs {g.min() + preload:.4g}..{g.max() + preload:.4g} Nm over the "
+                               f"task's {q_range[0]:.3f}..{q_range[1]:.3f} rad: set a preload inside that range or give the offset")  # fmt: skip
     roots = [q[i] if g[i] == 0 else brentq(lambda x: float(w(np.array([x]))[0]) - preload, q[i], q[i + 1], xtol=1e-14)
              for i in flips]  # fmt: skip
     mid = 0.5 * (q_range[0] + q_range[1])
@@ -157,7 +162,9 @@ def objective(summary: CycleSummary, weight: float) -> float:
 def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
     """Schedule of the fixed spring, its slider cost, the optimised law and the comparison with passive springs."""
     em = spec.emulation
-    s = _setup(spec, inputs)
+    s, why = design_outcome(lambda: _setup(spec, inputs))
+    if s is None:
+        return _not_realisable(spec, why)
     exact, spline = _torque_map(spec, inputs, s, progress)
     tick = progress("slider schedule and programmable law")
     schedule = emulate_spring(s.w, s.dw, s.q_range, s.transmission, s.slider, exact, spline, n_points=em.schedule_points)
@@ -201,6 +208,36 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
         "comparison": _comparison_table(facts, checks, spec.limits),
     }
     return StageOutput(tables=tables, metrics=_metrics(facts, a, b), notes=_notes(facts, a, b), checks=checks)
+
+
+_F, _B, _S = "float64", "bool", "str"
+# the columns of the three tables, for an emulation that does not exist (_not_realisable): the same names and types
+_DTYPES = {
+    "schedule": {"schedule": _S, **dict.fromkeys(("t", "q_joint", "q", "q_m", "q_m_dot", "target_torque", "realised_torque", "residual",
+                 "u0", "actuator_torque", "slider_force", "slider_speed", "slider_power", "slider_power_electrical",
+                 "joint_power_electrical", "k_joint"), _F), "stable": _B, "reachable": _B, "weight": _F},
+    "nodes": {**dict.fromkeys(("q_joint", "q", "q_m", "slope_left", "slope_right", "target_torque", "realised_torque", "residual",
+              "band_min", "band_max", "torque_at_q_m_min", "torque_at_q_m_max"), _F), "reachable": _B, "stable": _B, "k_joint": _F,
+              "roots": "int64", "resolved_right": _B},
+    "comparison": {**dict.fromkeys(("option", "description", "joint", "trajectory"), _S), **dict.fromkeys(("C11", "C11_robot",
+                   "objective", "mean_abs_u", "peak_abs_u", "slider_energy", "slider_work_net", "joint_energy", "total_energy",
+                   "peak_slider_speed", "peak_slider_force", "peak_slider_power"), _F), "verdict": _S},
+}  # fmt: skip
+
+
+def _not_realisable(spec: Spec, why: str) -> StageOutput:
+    """The output of an emulation the co-designed spring rules out (DesignInfeasible, e.g. an auto offset with no
+    angle where w meets the preload): a failed `emulation_realisable` check with the reason, and the tables with
+    their columns and no rows, since no schedule, law or comparison exists to fill them; no metric."""
+    em = spec.emulation
+    lo, hi = _slider_range(spec)
+    empty = {name: pd.DataFrame({c: pd.Series(dtype=t) for c, t in dtypes.items()}) for name, dtypes in _DTYPES.items()}
+    return StageOutput(
+        tables={"schedule": _schedule_tab(empty["schedule"], em.joint), "nodes": _nodes_tab(empty["nodes"], em.joint, lo, hi),
+                "comparison": _comparison_tab(empty["comparison"], em.joint, em.slider_energy_weight)},
+        notes=[f"Joint {em.joint}: no PNSA emulation: {why}"],
+        checks=[Check("emulation_realisable", "fail", f"no PNSA emulation of joint {em.joint}: {why}", 1.0, 0.0, "1")],
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -524,15 +561,19 @@ def _schedule_table(f: _Facts) -> Table:
             "joint_power_electrical": ev.joint_power_electrical, "k_joint": ev.k_joint, "stable": ev.stable,
             "reachable": ok, "weight": lw.weights,
         }))  # fmt: skip
+    return _schedule_tab(pd.concat(frames, ignore_index=True), s.name)
+
+
+def _schedule_tab(frame: pd.DataFrame, name: str) -> Table:
     return Table(
-        pd.concat(frames, ignore_index=True),
+        frame,
         {
             "schedule": f"emulation|programmable|{CO_OPTION}", "t": "s", "q_joint": "rad", "q": "rad (PNSA angle)", "q_m": "1", "q_m_dot": "1/s",
             "target_torque": "Nm", "realised_torque": "Nm", "residual": "Nm", "u0": "Nm", "actuator_torque": "Nm",
             "slider_force": "N", "slider_speed": "m/s", "slider_power": "W", "slider_power_electrical": "W",
             "joint_power_electrical": "W", "k_joint": "Nm/rad", "stable": "bool", "reachable": "bool", "weight": "s",
         },
-        f"the PNSA on joint {s.name} along the task: the schedule q_m(q_j) run in time (emulation) and the optimised law q_m(t) "
+        f"the PNSA on joint {name} along the task: the schedule q_m(q_j) run in time (emulation) and the optimised law q_m(t) "
         f"(programmable) on the co-design's trajectory, and ({CO_OPTION}, with emulation.co_optimise) the law optimised with the "
         "trajectory, along that trajectory; target w(q_j) (the co-designed spring), realised joint torque tau_j = tau_j0 + n_t f_a (exact model), "
         "actuator torque u = u0 - tau_j (13), slider force F_m (21) along +q_m, mechanical power F_m L0 dq_m/dt, electrical "
@@ -548,6 +589,10 @@ def _nodes_table(sc: SpringSchedule, s: _Setup) -> Table:
         "torque_at_q_m_max": sc.tau_at_q_m_max, "reachable": sc.reachable, "stable": sc.stable, "k_joint": sc.k_joint,
         "roots": sc.n_roots, "resolved_right": np.append(sc.resolved, True),
     })  # fmt: skip
+    return _nodes_tab(frame, s.name, s.slider.q_m_min, s.slider.q_m_max)
+
+
+def _nodes_tab(frame: pd.DataFrame, name: str, q_m_min: float, q_m_max: float) -> Table:
     return Table(
         frame,
         {
@@ -556,8 +601,8 @@ def _nodes_table(sc: SpringSchedule, s: _Setup) -> Table:
             "torque_at_q_m_min": "Nm", "torque_at_q_m_max": "Nm", "reachable": "bool", "stable": "bool", "k_joint": "Nm/rad",
             "roots": "1", "resolved_right": "bool",
         },
-        f"the schedule table q_m(q_j) of joint {s.name} at its nodes (cubic Hermite with one-sided slopes dq_m/dq_j), and the "
-        f"exact joint torque band over the slider range [{s.slider.q_m_min:g}, {s.slider.q_m_max:g}]; roots: slider positions "
+        f"the schedule table q_m(q_j) of joint {name} at its nodes (cubic Hermite with one-sided slopes dq_m/dq_j), and the "
+        f"exact joint torque band over the slider range [{q_m_min:g}, {q_m_max:g}]; roots: slider positions "
         "that meet w at the node (0: saturated); resolved_right: the interval to the next node meets the table tolerances",
     )  # fmt: skip
 
@@ -584,18 +629,22 @@ def _comparison_table(f: _Facts, checks: list[Check], limits) -> Table:
             "peak_slider_force": sm.peak_slider_force, "peak_slider_power": sm.peak_slider_power,
             "verdict": _row_verdict(f, o, checks, limits) if o in ROW_CHECKS else "reference",
         })  # fmt: skip
+    return _comparison_tab(pd.DataFrame(rows), f.setup.name, f.weight)
+
+
+def _comparison_tab(frame: pd.DataFrame, name: str, weight: float) -> Table:
     return Table(
-        pd.DataFrame(rows),
+        frame,
         {
             "option": "|".join((*OPTIONS, CO_OPTION)), "description": "", "joint": "", "trajectory": "co-design|co-optimised",
             "C11": "N^2 m^2 s", "C11_robot": "N^2 m^2 s", "objective": "N^2 m^2 s", "mean_abs_u": "Nm",
             "peak_abs_u": "Nm", "slider_energy": "J", "slider_work_net": "J", "joint_energy": "J", "total_energy": "J",
             "peak_slider_speed": "m/s", "peak_slider_force": "N", "peak_slider_power": "W", "verdict": "pass|warn|fail|reference",
         },
-        f"joint {f.setup.name} over one cycle, per option, on the co-design's trajectory (or, for '{CO_OPTION}', on the trajectory "
+        f"joint {name} over one cycle, per option, on the co-design's trajectory (or, for '{CO_OPTION}', on the trajectory "
         "optimised with the slider law): Schmit & Okada's C (11) of the joint, C11_robot of every joint (the others with "
         "their co-designed springs, refitted on a new trajectory), the objective "
-        f"C + mu E_s (mu = {f.weight:g} N m s), mean and peak |u|, electrical energy of the slider drive (positive work only) and "
+        f"C + mu E_s (mu = {weight:g} N m s), mean and peak |u|, electrical energy of the slider drive (positive work only) and "
         "of the joint motor, their total; verdict: the checks that concern that PNSA row and the slider limits on its own "
         "peaks, 'reference' for the ideal passive options (the spool stage judges cut spools)",
     )  # fmt: skip

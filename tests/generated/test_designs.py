@@ -462,6 +462,12 @@ def _check_spool(spec: dict, run_dir: Path, names: list[str], sprung: np.ndarray
 def _check_emulation(spec: dict, run_dir: Path) -> None:
     checks = {r.check: r for r in _read(run_dir, "emulation", "checks").itertuples()}
     sched = _read(run_dir, "emulation", "schedule")
+    if "emulation_realisable" in checks:  # the co-designed spring rules the emulation out: no table may look complete
+        assert checks["emulation_realisable"].status == "fail", checks["emulation_realisable"]
+        assert set(checks) == {"emulation_realisable"}, f"checks of an emulation that does not exist: {sorted(checks)}"
+        rows = {t: len(_read(run_dir, "emulation", t)) for t in ("schedule", "nodes", "comparison")}
+        assert not any(rows.values()), f"emulation tables with rows though it is not realisable: {rows}"
+        return
     limits = spec.get("limits", {})
     rtol = tol.EMU_LIMIT_RTOL
     for name, key, column in (("slider_force_limit", "slider_force", "slider_force"), ("slider_speed_limit", "slider_speed", "slider_speed"),

@@ -17,7 +17,6 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from pnsa_cli.errors import SpecError
 from pnsa_cli.report.figures import emulation as emulation_figures
 from pnsa_cli.stages.codesigned import spring_function
 from tests.conftest import REPO
@@ -162,11 +161,19 @@ def test_an_unreachable_spring_fails_the_verdict(urdf):
     assert _rows(out).loc["emulation", "verdict"] == "fail"
 
 
-def test_auto_offset_without_a_zero_names_the_field(urdf):
-    with pytest.raises(SpecError) as err:
-        stage_outputs(_data(urdf), {"emulation.transmission.preload": 5.0})
-    assert err.value.problems[0][0] == "emulation.transmission.joint_offset"
-    assert "5 Nm" in err.value.problems[0][1]
+def test_auto_offset_without_a_zero_is_a_failed_check_naming_the_field(urdf, pendulum):
+    """Issue 22 (emulation-auto-offset-outside-the-spring): whether the co-designed spring meets the preload is known
+    only after the co-design, so it is the design's outcome (a failed `emulation_realisable`, a complete run), not a
+    spec error; the emulation's tables keep their columns and have no rows, and there is no metric and no figure."""
+    out = stage_outputs(_data(urdf), {"emulation.transmission.preload": 5.0})["emulation"]
+    assert [(c.name, c.status) for c in out.checks] == [("emulation_realisable", "fail")]
+    assert "emulation.transmission.joint_offset" in out.checks[0].message and "5 Nm" in out.checks[0].message
+    for name, table in out.tables.items():
+        assert not len(table.frame), name
+        made = pendulum["emulation"].tables[name]
+        assert table.frame.dtypes.to_dict() == made.frame.dtypes.to_dict() and table.units == made.units, name
+    assert not out.metrics
+    assert emulation_figures.draw(out) == {}
 
 
 @pytest.mark.slow  # every figure drawn twice and checked pixel by pixel

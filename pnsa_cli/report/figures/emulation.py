@@ -157,6 +157,10 @@ def _comparison_finish(canvas: Canvas, outs: Sequence[StageOutput]) -> None:
 
 
 def figures(outs: Sequence[StageOutput]) -> list[FigureDef]:
+    """The three figures, or none where an emulation does not exist (emulation_realisable fails: its tables have no
+    rows, and a figure would show numbers that are not there)."""
+    if any(not len(out.tables["comparison"].frame) for out in outs):
+        return []
     return [
         FigureDef("emulation_torque", _torque_make, _torque_plot, _torque_finish),
         FigureDef("emulation_slider", _slider_make, _slider_plot, _slider_finish),
