@@ -16,7 +16,8 @@ Targets (all in the base frame)
 Solver (one attempt from a start q0)
 Levenberg-Marquardt (Levenberg 1944, Marquardt 1963) with Nielsen's damping update (Madsen, Nielsen
 & Tingleff 2004, *Methods for non-linear least squares problems*, Alg. 3.16): step
-h = -(J^T J + mu I)^-1 J^T r, gain ratio rho = actual / predicted decrease of |r|^2 / 2; rho > 0 accepts
+h = -(J^T J + mu I)^-1 J^T r (where that matrix is singular to rounding, the same step as the least-squares solution
+of [J; sqrt(mu) I] h = [-r; 0]), gain ratio rho = actual / predicted decrease of |r|^2 / 2; rho > 0 accepts
 and lowers mu by max(1/3, 1 - (2 rho - 1)^3), otherwise mu grows by nu = 2, 4, 8, ...
 Joint limits by projection: the iterate never leaves the URDF box [q_lower, q_upper]; a joint that sits
 on a bound and whose descent direction points outward is frozen for that step, and the step is clipped
@@ -303,7 +304,14 @@ def _levenberg_marquardt(task: _Task, q0: np.ndarray, lo: np.ndarray, hi: np.nda
             mu = ROBOT_NIK_DAMPING_TAU * max(diag_max, np.finfo(float).tiny)
         h = np.zeros(n)
         A.flat[:: A.shape[0] + 1] += mu
-        h[free] = -np.linalg.solve(A, g[free])
+        try:
+            h[free] = -np.linalg.solve(A, g[free])
+        except np.linalg.LinAlgError:
+            # mu shrinks by up to 3 per accepted step; below the rounding of J^T J it leaves A singular where J has
+            # fewer rows than free joints. The same damped step is the least-squares solution of [J; sqrt(mu) I] h =
+            # [-r; 0], which needs no inverse (and is the minimum-norm Gauss-Newton step as mu -> 0)
+            k = int(free.sum())
+            h[free] = np.linalg.lstsq(np.vstack([Jf, math.sqrt(mu) * np.eye(k)]), np.concatenate([-r, np.zeros(k)]), rcond=None)[0]
         q_new = np.clip(q + h, lo, hi)
         h = q_new - q  # the step actually taken, after projection onto the box
         if math.sqrt(float(h @ h)) <= ROBOT_NIK_XTOL * (math.sqrt(float(q @ q)) + ROBOT_NIK_XTOL):

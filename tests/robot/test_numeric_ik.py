@@ -151,6 +151,25 @@ def test_unreachable_waypoint_names_it_and_the_distance():
         nik.solve_waypoints(r, target[None], names=["task.waypoints.3 (p4)"])
 
 
+GENERATED7 = Path(__file__).resolve().parents[1] / "generated" / "regressions" / "ik-singular-matrix"
+
+
+def test_a_damped_step_singular_to_rounding_does_not_refuse_a_reachable_target():
+    """Issue 22 (ik-singular-matrix): on a generated 7-joint arm Levenberg-Marquardt's damping shrank below the rounding of
+    J^T J (6 free joints, 3 rows) and np.linalg.solve raised 'Singular matrix', which the task stage took for a bad
+    waypoint; the same damped step by least squares reaches the target, the forward kinematics of a configuration
+    within the limits. A target beyond the arm's reach is still refused with the distance."""
+    r = Robot.from_urdf_string((GENERATED7 / "robot.urdf").read_text(), ee_frame="end_effector")
+    q1 = np.array([1.5, -0.5601002520529921, 0.0, 1.0e-10, 1.0e-05, 0.0, 0.0])
+    p2 = np.array([-0.7532375947509894, -0.5254675928535992, 0.36946532806797916])
+    sol = nik.solve_ik(r, nik.position_target(p2, "p2"), q1)
+    assert sol.position_error <= ROBOT_NIK_ACCEPT_POS
+    assert np.linalg.norm(r.forward_kinematics(sol.q)[0] - p2) <= ROBOT_NIK_ACCEPT_POS + 1e-12
+    assert np.all((sol.q >= r.q_lower) & (sol.q <= r.q_upper))
+    with pytest.raises(NumericsError, match=r"^far at \(.*\) m is not reachable within the joint limits: the best of \d+ attempts stops"):
+        nik.solve_ik(r, nik.position_target(p2 + np.array([0.0, 0.0, 10.0]), "far"), q1)
+
+
 def test_planar_leg_off_its_plane_says_it_moves_in_two_directions():
     r = robot("mini-cheetah-leg")
     _, p, _ = random_reachable(r, np.random.default_rng(13))
