@@ -132,11 +132,15 @@ def spring_options(design: str, q_min, q_max, n_spring: int, lam_nonlinear, spru
     raise ValueError(f"unknown design {design!r}; expected one of {DESIGNS}")
 
 
-def spring_profiles(cost: TrajectoryCost, Y: np.ndarray, n_points: int = TRAJ_PROFILE_POINTS):
-    """(q grid (n, P) [rad], w (n, P) [N m], stiffness -dw/dq (n, P) [N m/rad]) of the design's springs."""
+def spring_profiles(cost: TrajectoryCost, Y: np.ndarray, n_points: int = TRAJ_PROFILE_POINTS, q_range=None):
+    """(q grid (n, P) [rad], w (n, P) [N m], stiffness -dw/dq (n, P) [N m/rad]) of the design's springs.
+
+    A design without springs has w = 0 on the grid of q_range = (q_min, q_max) (n,), the spring ranges of the designs
+    it is compared with (the URDF limits are infinite on a continuous joint: the grid was NaN there)."""
     if cost.springs is None:
-        lo, hi = cost.robot.q_lower, cost.robot.q_upper
-        qg = np.linspace(lo, hi, n_points).T
+        if q_range is None:
+            raise ValueError("the profile grid of a design without springs needs the spring ranges (q_range)")
+        qg = np.linspace(*(np.asarray(b, float) for b in q_range), n_points).T
         return qg, np.zeros_like(qg), np.zeros_like(qg)
     sg = cost.spring_grid
     qg = np.linspace(sg.q_min, sg.q_max, n_points)  # (P, n)
@@ -156,10 +160,11 @@ def _result(
     final_costs=None,
     spread=0.0,
     abandoned=0,
+    q_range=None,
 ) -> DesignResult:
     final_costs = np.zeros(0) if final_costs is None else final_costs
     rep = cost.report(X)
-    qg, wg, kg = spring_profiles(cost, rep.Y)
+    qg, wg, kg = spring_profiles(cost, rep.Y, q_range=q_range)
     return DesignResult(
         design=design,
         trajectory=trajectory,
@@ -238,7 +243,7 @@ def compare_designs(
     rows, results = [], []
     for d in DESIGNS:
         rows.append(("initial", d))
-        results.append(_result(costs[d], X0, d, "initial"))
+        results.append(_result(costs[d], X0, d, "initial", q_range=(q_min, q_max)))
     for d in DESIGNS:
         m = ms[d]
         rows.append(("optimal", d))
@@ -254,6 +259,7 @@ def compare_designs(
                 m.final_costs,
                 m.spread,
                 sum(r.abandoned for r in m.runs),
+                q_range=(q_min, q_max),
             )
         )
     return DesignComparison(

@@ -240,3 +240,30 @@ def test_windows_that_fix_every_node_leave_the_one_trajectory_they_allow(setup, 
     assert opt.converged and opt.n_iter == 0, opt.message
     np.testing.assert_array_equal(opt.X, X0)
     assert opt.result.C == opt.C_start == cost.evaluate(X0).C
+
+
+def test_the_no_spring_design_lies_on_the_spring_range_of_a_continuous_joint():
+    """Issue 22 (continuous-joint-no-spring-design-nan): the no-spring design's profile rows took their q grid from the
+    URDF limits, (-inf, inf) on a continuous joint: NaN q and numpy's 'invalid value' warning. They lie on the spring
+    range the designs are compared on, as the sprung designs' rows do."""
+    import warnings
+    from pathlib import Path
+
+    from pnsa_cli.robot.model import Robot
+    from pnsa_cli.trajectory.designs import spring_profiles
+    from pnsa_cli.trajectory.hermite_traj import StopWindow
+
+    urdf = Path(__file__).resolve().parents[1] / "generated" / "regressions" / "continuous-joint-no-spring-design-nan" / "robot.urdf"
+    robot = Robot.from_urdf_string(urdf.read_text(), ee_frame="end_effector")
+    assert robot.joint_types == ("continuous",) and not np.isfinite(robot.q_upper).any()
+    W = [StopWindow(0.0, 0.0, np.array([0.0]), "p1"), StopWindow(0.5, 0.5, np.array([1.0]), "p2"),
+         StopWindow(1.0, 1.0, np.array([0.0]), "p3")]  # fmt: skip
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = compare_designs(robot, W, 1.0, np.array([-0.5]), np.array([1.5]), n_t=4, n_spring=2, lam_nonlinear=0.2, n_gauss=2, maxiter=3)
+    for r in res.results:
+        np.testing.assert_array_equal(r.q_profile, np.linspace(-0.5, 1.5, r.q_profile.shape[1])[None, :], err_msg=r.design)
+    none = res.get("initial", "none")
+    assert np.all(none.w_profile == 0.0) and np.all(none.stiffness_profile == 0.0)
+    with pytest.raises(ValueError, match="needs the spring ranges"):
+        spring_profiles(TrajectoryCost(robot, time_grid(1.0, 4, 2), None), np.zeros((1, 0)))
