@@ -445,14 +445,33 @@ def _check_spool(spec: dict, run_dir: Path, names: list[str], sprung: np.ndarray
     checks = {r.check: r for r in _read(run_dir, "spool", "checks").itertuples()}
     prof, val = _read(run_dir, "spool", "profiles"), _read(run_dir, "spool", "validation")
     sprung_names = [k for k, s in zip(names, sprung, strict=True) if s]
-    assert sorted(set(prof.joint)) == sorted(sprung_names), "spool/profiles.parquet: not one pair per sprung joint"
+    # one pair per sprung joint, but for a joint whose pair cannot be made (spool_realisable fails and names it): that
+    # joint has no row in any spool table, as nothing of its spools exists, and the others' rows are complete
+    made = sorted(set(prof.joint))
+    missing = [k for k in sprung_names if k not in made]
+    assert set(made) <= set(sprung_names), f"spool/profiles.parquet: joints {sorted(set(made) - set(sprung_names))} are not sprung"
+    if missing:
+        c = checks.get("spool_realisable")
+        assert c is not None and c.status == "fail", f"spool/profiles.parquet: no pair for {missing}, yet no spool_realisable check fails"
+        assert c.value == len(missing) and all(f"{k} (" in c.message for k in missing), f"spool_realisable does not name {missing}: {c.message}"
+    else:
+        assert "spool_realisable" not in checks, checks.get("spool_realisable")
+    for table in ("outlines", "validation", "friction"):
+        path = run_dir / "spool" / f"{table}.parquet"
+        if path.is_file():
+            joints = sorted(set(pd.read_parquet(path).joint))
+            assert joints == made, f"spool/{table}.parquet has joints {joints}, profiles.parquet {made}"
+    settings = dict(zip(sprung_names, spec["spool"]["joints"], strict=True))
+    if not made:  # no pair to judge: no check may judge one
+        assert not set(checks) - {"spool_realisable"}, f"spool checks without a pair: {sorted(checks)}"
+        return
     worst = 0.0
-    for k, js in zip(sprung_names, spec["spool"]["joints"], strict=True):
+    for k in made:
         r = prof[prof.joint == k]
-        worst = max(worst, float(np.max(np.hypot(r.x, r.y))) / float(js["max_radius"]))
+        worst = max(worst, float(np.max(np.hypot(r.x, r.y))) / float(settings[k]["max_radius"]))
     _judge(checks["max_radius"], worst > 1.0 + 1e-9, f"a spool contact curve at {worst:.4g} x its max_radius in profiles.parquet")
     errors = []
-    for k in sprung_names:
+    for k in made:
         r = val[val.joint == k]
         errors.append(float(np.max(np.abs(r.realised_torque - r.target_torque)) / np.max(np.abs(r.target_torque))))
     limit = float(spec.get("limits", {}).get("spool_torque_error", 0.01))
