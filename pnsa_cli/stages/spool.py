@@ -58,8 +58,10 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
             parts[name] = judge_pair(pair, sp, spec.limits, visited_range(traj, joint, float(pair.q[0]), float(pair.q[-1])), q_units)
             files.update(parts[name].files)
         tick(k + 1, len(joints))
-    sprung_types = [types[j - 1] for j, _ in joints]
-    names = [n for _, n in joints]
+    # the units of the joints the tables hold: a joint whose pair cannot be made has no rows (nor its kind of unit)
+    held = [(j, n) for j, n in joints if n not in {name for name, _ in impossible}] or joints
+    held_types = [types[j - 1] for j, _ in held]
+    held_names = [n for _, n in held]
     tables = {
         "profiles": Table(
             pd.concat(profiles, ignore_index=True) if profiles else pd.DataFrame({c: pd.Series(dtype=t) for c, t in _PROFILE_DTYPES.items()}),
@@ -75,11 +77,11 @@ def run(spec: Spec, inputs: dict[str, StageOutput], progress) -> StageOutput:
         "validation": Table(
             pd.concat(validation, ignore_index=True) if validation
             else pd.DataFrame({c: pd.Series(dtype=t) for c, t in _VALIDATION_DTYPES.items()}),
-            {"joint": "", "q": column_unit("position", sprung_types), "target_torque": column_unit("effort", sprung_types),
-             "realised_torque": column_unit("effort", sprung_types), "energy_torque": column_unit("effort", sprung_types)},
+            {"joint": "", "q": column_unit("position", held_types), "target_torque": column_unit("effort", held_types),
+             "realised_torque": column_unit("effort", held_types), "energy_torque": column_unit("effort", held_types)},
             "forward check: the pair's torque (force on a prismatic joint) from the cable geometry against the designed spring",
             units_by_joint({"q": "position", "target_torque": "effort", "realised_torque": "effort", "energy_torque": "effort"},
-                           sprung_types, names),
+                           held_types, held_names),
         ),
     }  # fmt: skip
     if sp.cable is not None:
