@@ -489,8 +489,8 @@ def optimal_springs(terms: SpringCostTerms, lambdas=None, has_spring: Sequence[b
         Qf, R, p = scipy.linalg.qr(M, mode="economic", pivoting=True)
         scale = np.linalg.norm(A_i) + np.sqrt(mu[i]) * np.linalg.norm(L)
         if np.min(np.abs(np.diag(R))) <= SPRING_RANK_RTOL * scale and (rest or mu[i] > 0):
-            # with lambda_i > 0 only the slope of an affine profile can escape both the penalty (its null space) and
-            # the samples, and only when they sit (to rounding) at one angle
+            # a joint at rest fixes w_i at its angle only; with lambda_i > 0 the penalty fixes all but the slope of an
+            # affine profile (its null space), which escapes the samples too only when they sit (to rounding) at one angle
             M, rhs = _least_stiff_rows(M, rhs, L, scale)
             Qf, R, p = scipy.linalg.qr(M, mode="economic", pivoting=True)
         if np.min(np.abs(np.diag(R))) <= SPRING_RANK_RTOL * scale:
