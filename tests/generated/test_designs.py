@@ -244,8 +244,11 @@ def _read(run_dir: Path, stage: str, table: str) -> pd.DataFrame:
 
 
 def _rot_angle(Ra: np.ndarray, Rb: np.ndarray) -> float:
-    c = (np.trace(Ra.T @ Rb) - 1.0) / 2.0
-    return float(math.acos(max(-1.0, min(1.0, c))))
+    """The angle of Ra^T Rb [rad] as atan2(sin, cos): acos of the cosine alone resolves no angle below ~1.5e-8 rad
+    (rounding of 1 - theta^2 / 2), which failed poses the IK meets to 1e-14 rad against FK_ANG_TOL."""
+    E = Ra.T @ Rb
+    s = 0.5 * math.hypot(E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1])
+    return float(math.atan2(s, (np.trace(E) - 1.0) / 2.0))
 
 
 def _target_rotation(pose: dict) -> np.ndarray:
