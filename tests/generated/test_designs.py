@@ -244,8 +244,11 @@ def _read(run_dir: Path, stage: str, table: str) -> pd.DataFrame:
 
 
 def _rot_angle(Ra: np.ndarray, Rb: np.ndarray) -> float:
-    c = (np.trace(Ra.T @ Rb) - 1.0) / 2.0
-    return float(math.acos(max(-1.0, min(1.0, c))))
+    """The angle of Ra^T Rb [rad] as atan2(sin, cos): acos of the cosine alone resolves no angle below ~1.5e-8 rad
+    (rounding of 1 - theta^2 / 2), which failed poses the IK meets to 1e-14 rad against FK_ANG_TOL."""
+    E = Ra.T @ Rb
+    s = 0.5 * math.hypot(E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1])
+    return float(math.atan2(s, (np.trace(E) - 1.0) / 2.0))
 
 
 def _target_rotation(pose: dict) -> np.ndarray:
@@ -445,14 +448,33 @@ def _check_spool(spec: dict, run_dir: Path, names: list[str], sprung: np.ndarray
     checks = {r.check: r for r in _read(run_dir, "spool", "checks").itertuples()}
     prof, val = _read(run_dir, "spool", "profiles"), _read(run_dir, "spool", "validation")
     sprung_names = [k for k, s in zip(names, sprung, strict=True) if s]
-    assert sorted(set(prof.joint)) == sorted(sprung_names), "spool/profiles.parquet: not one pair per sprung joint"
+    # one pair per sprung joint, but for a joint whose pair cannot be made (spool_realisable fails and names it): that
+    # joint has no row in any spool table, as nothing of its spools exists, and the others' rows are complete
+    made = sorted(set(prof.joint))
+    missing = [k for k in sprung_names if k not in made]
+    assert set(made) <= set(sprung_names), f"spool/profiles.parquet: joints {sorted(set(made) - set(sprung_names))} are not sprung"
+    if missing:
+        c = checks.get("spool_realisable")
+        assert c is not None and c.status == "fail", f"spool/profiles.parquet: no pair for {missing}, yet no spool_realisable check fails"
+        assert c.value == len(missing) and all(f"{k} (" in c.message for k in missing), f"spool_realisable does not name {missing}: {c.message}"
+    else:
+        assert "spool_realisable" not in checks, checks.get("spool_realisable")
+    for table in ("outlines", "validation", "friction"):
+        path = run_dir / "spool" / f"{table}.parquet"
+        if path.is_file():
+            joints = sorted(set(pd.read_parquet(path).joint))
+            assert joints == made, f"spool/{table}.parquet has joints {joints}, profiles.parquet {made}"
+    settings = dict(zip(sprung_names, spec["spool"]["joints"], strict=True))
+    if not made:  # no pair to judge: no check may judge one
+        assert not set(checks) - {"spool_realisable"}, f"spool checks without a pair: {sorted(checks)}"
+        return
     worst = 0.0
-    for k, js in zip(sprung_names, spec["spool"]["joints"], strict=True):
+    for k in made:
         r = prof[prof.joint == k]
-        worst = max(worst, float(np.max(np.hypot(r.x, r.y))) / float(js["max_radius"]))
+        worst = max(worst, float(np.max(np.hypot(r.x, r.y))) / float(settings[k]["max_radius"]))
     _judge(checks["max_radius"], worst > 1.0 + 1e-9, f"a spool contact curve at {worst:.4g} x its max_radius in profiles.parquet")
     errors = []
-    for k in sprung_names:
+    for k in made:
         r = val[val.joint == k]
         errors.append(float(np.max(np.abs(r.realised_torque - r.target_torque)) / np.max(np.abs(r.target_torque))))
     limit = float(spec.get("limits", {}).get("spool_torque_error", 0.01))
@@ -462,6 +484,12 @@ def _check_spool(spec: dict, run_dir: Path, names: list[str], sprung: np.ndarray
 def _check_emulation(spec: dict, run_dir: Path) -> None:
     checks = {r.check: r for r in _read(run_dir, "emulation", "checks").itertuples()}
     sched = _read(run_dir, "emulation", "schedule")
+    if "emulation_realisable" in checks:  # the co-designed spring rules the emulation out: no table may look complete
+        assert checks["emulation_realisable"].status == "fail", checks["emulation_realisable"]
+        assert set(checks) == {"emulation_realisable"}, f"checks of an emulation that does not exist: {sorted(checks)}"
+        rows = {t: len(_read(run_dir, "emulation", t)) for t in ("schedule", "nodes", "comparison")}
+        assert not any(rows.values()), f"emulation tables with rows though it is not realisable: {rows}"
+        return
     limits = spec.get("limits", {})
     rtol = tol.EMU_LIMIT_RTOL
     for name, key, column in (("slider_force_limit", "slider_force", "slider_force"), ("slider_speed_limit", "slider_speed", "slider_speed"),
