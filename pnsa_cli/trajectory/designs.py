@@ -304,7 +304,8 @@ def given_designs(
     grid = time_grid(T, n_t, n_gauss)
     lam = np.broadcast_to(np.asarray(lam_nonlinear, float), (robot.n,)).copy()
     results = tuple(
-        _result(TrajectoryCost(robot, grid, spring_options(d, q_min, q_max, n_spring, lam, sprung)), X, d, GIVEN, message="the task's trajectory")
+        _result(TrajectoryCost(robot, grid, spring_options(d, q_min, q_max, n_spring, lam, sprung)), X, d, GIVEN, message="the task's trajectory",
+                q_range=(q_min, q_max))
         for d in DESIGNS
     )  # fmt: skip
     return DesignComparison(
