@@ -21,6 +21,7 @@ import numpy as np
 import scipy.linalg
 
 from pnsa_cli.springs.hermite import hermite_basis
+from pnsa_cli.trajectory.blas import single_blas_thread
 from pnsa_cli.trajectory.hermite_traj import TimeGrid, parameterize
 
 GCV_GRID = np.logspace(-14.0, 2.0, 65)  # mu relative to tr(A^T A) / tr(R): the search of the smoothing weight
@@ -47,6 +48,7 @@ def _curvature_gram(grid: TimeGrid) -> np.ndarray:
     return (grid.ddphi * grid.weights[:, None]).T @ grid.ddphi
 
 
+@single_blas_thread
 def fit_samples(t: np.ndarray, values: np.ndarray, grid: TimeGrid, periodic: bool, smoothing: float | None = None) -> SplineFit:
     """Fit each column of values (M, k) sampled at times t (M,) in [0, T] [s] (see module doc).
 
