@@ -276,6 +276,7 @@ def compare_designs(
 GIVEN = "given"  # the trajectory label of designs on a trajectory the task gives (a recording): no outer loop
 
 
+@single_blas_thread
 def given_designs(
     robot,
     X: np.ndarray,
