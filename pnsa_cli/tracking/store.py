@@ -146,16 +146,24 @@ def read_spec_file(path: str | Path) -> dict[str, Any]:
 MAX_RECORDING_BYTES = 20_000_000
 
 
+def _csv_row_lines(path: Path) -> list[int]:
+    """The 1-based line number of a CSV's header and of each data row, as pandas reads it (comment="#"): lines that are
+    blank or start with # are not rows, so a file with a commented preamble has its rows further down."""
+    with open(path, encoding="utf-8", errors="replace", newline="") as fh:
+        return [k for k, line in enumerate(fh, 1) if line.strip() and not line.startswith("#")]
+
+
 def read_recording(path: Path, field: str) -> dict[str, list[float]]:
     """The columns of a recorded motion (CSV with a header row, or Parquet), as numbers; a SpecError at `field` naming
-    the file, the column and the row (1-based data rows; a CSV's line is one more) of the first bad value."""
+    the file, the column and the row (1-based data rows; for a CSV also its line, one more than the row when the
+    header is the first line) of the first bad value. A cell reading NaN, NA or null is not a number, not empty."""
     if not path.is_file():
         raise SpecError([(field, f"no such file: {path}")])
     if path.stat().st_size > MAX_RECORDING_BYTES:
         raise SpecError([(field, f"{path} is larger than {MAX_RECORDING_BYTES // 1_000_000} MB")])
     csv = path.suffix.lower() not in (".parquet", ".pq")
     try:
-        frame = pd.read_csv(path, dtype=str, skipinitialspace=True, comment="#") if csv else pq.read_table(path).to_pandas()
+        frame = pd.read_csv(path, dtype=str, skipinitialspace=True, comment="#", keep_default_na=False) if csv else pq.read_table(path).to_pandas()
     except Exception as exc:  # pandas' and pyarrow's parse errors are many classes; each is a bad file here
         raise SpecError([(field, f"{path}: cannot read it as {'CSV' if csv else 'Parquet'} ({str(exc).splitlines()[0]})")]) from None
     if frame.empty:
@@ -168,7 +176,8 @@ def read_recording(path: Path, field: str) -> dict[str, list[float]]:
         if bad.any():
             row = int(np.flatnonzero(bad)[0])
             text = raw.iloc[row]
-            where = f"row {row + 1}" + (f" (line {row + 2})" if csv else "")
+            lines = _csv_row_lines(path) if csv else []
+            where = f"row {row + 1}" + (f" (line {lines[row + 1] if row + 1 < len(lines) else row + 2})" if csv else "")
             empty = text is None or (isinstance(text, float) and np.isnan(text)) or str(text).strip() == ""
             what = "is empty" if empty else f"{str(text)!r} is not a finite number"
             raise SpecError([(field, f"{path.name}, column {name!r}, {where}: {what}")])
