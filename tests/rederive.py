@@ -57,13 +57,20 @@ def _status(problems: list[str], where: str, check, violated: bool) -> None:
         problems.append(f"{where} fails while its table shows no violation ({check.message})")
 
 
+def _codesigned(run_dir: Path) -> str:
+    """The trajectory the co-design's checks judge: optimal, or given for a recorded motion (issue 24: no outer loop)."""
+    t2 = _table(run_dir, "codesign", "table2")
+    return "given" if (t2.trajectory == "given").any() else "optimal"
+
+
 def _codesign(run_dir: Path, spec: dict, problems: list[str]) -> None:
     checks = _checks(run_dir, "codesign")
     if not checks:
         return
     traj, lim, t2 = _table(run_dir, "codesign", "trajectory"), _table(run_dir, "codesign", "limits"), _table(run_dir, "codesign", "table2")
     lim = lim.sort_values("joint")
-    opt = traj[(traj.design == "nonlinear") & (traj.trajectory == "optimal")]
+    label = _codesigned(run_dir)
+    opt = traj[(traj.design == "nonlinear") & (traj.trajectory == label)]
     if "effort_limit" in checks:
         peak = opt.groupby("joint").u.apply(lambda u: float(np.max(np.abs(u)))).reindex(lim.joint).to_numpy()
         effort = lim.effort_max.to_numpy(float)
@@ -72,7 +79,7 @@ def _codesign(run_dir: Path, spec: dict, problems: list[str]) -> None:
         _status(problems, "codesign.effort_limit", checks["effort_limit"], bool(np.any(ratio > 1.0)))
     if "velocity_limit" in checks:
         v_max = lim.v_max.to_numpy(float)
-        exact = t2[(t2.design == "nonlinear") & (t2.trajectory == "optimal")].set_index("joint").peak_speed.reindex(lim.joint).to_numpy()
+        exact = t2[(t2.design == "nonlinear") & (t2.trajectory == label)].set_index("joint").peak_speed.reindex(lim.joint).to_numpy()
         _same(problems, "codesign.velocity_limit", checks["velocity_limit"], float(np.max(exact / v_max)))
         sampled = opt.groupby("joint").qd.apply(lambda v: float(np.max(np.abs(v)))).reindex(lim.joint).to_numpy()
         if float(np.max(sampled / v_max)) > checks["velocity_limit"].value * (1 + REL):
@@ -270,7 +277,7 @@ def _drive(run_dir: Path, spec: dict, problems: list[str]) -> None:
     checks = _checks(run_dir, "codesign")
     if "motor_rating" in checks:
         drive = _table(run_dir, "codesign", "drive")
-        sel = drive[(drive.design == "nonlinear") & (drive.trajectory == "optimal") & drive.rated]
+        sel = drive[(drive.design == "nonlinear") & (drive.trajectory == _codesigned(run_dir)) & drive.rated]
         worst = float((sel.rms_motor_torque / sel.continuous_torque).max())
         _same(problems, "codesign.motor_rating", checks["motor_rating"], worst)
         _status(problems, "codesign.motor_rating", checks["motor_rating"], worst > 1.0)
