@@ -5,7 +5,9 @@ u0 at a sample time t is the RNEA (12) of
 - the robot carrying every payload whose window [t0, t1] holds t: a rigid body fixed to the end-effector frame
   (Robot.with_payload), so the dynamics carry it exactly inside its window and not at all outside;
 - with, for the joints whose torque a recording gives, that torque instead: u0_i(t) = tau_i(t), the recording's
-  smoothed spline, which does not depend on the trajectory nodes (its derivatives are zero).
+  smoothed spline, which does not depend on the trajectory nodes (its derivatives are zero); a drive's rotor on such a
+  joint (with_armature: the joule objective) still adds its reflected inertia, u0_i = tau_i(t) + n_i^2 J_m,i qdd_i,
+  because the recording measured the joint's torque, not the motor's.
 The cost (11) then integrates a u0 that jumps where a payload is picked up or put down; the time grid has a node
 there (the windows' edges are node times), so each interval's quadrature sees one smooth piece.
 
@@ -55,7 +57,9 @@ class TaskDynamics:
     """u0(t, q, qd, qdd): the robot, its payload windows, and measured torques on some joints (see module doc).
 
     measured: joint indices (0-based) whose u0 is the recording's torque; torques: their TimeSpline (k = len(measured))
-    [N m or N]; scale: (n,) factor on every joint's u0 (Robot.scaled), applied to the measured torques too.
+    [N m or N]; scale: (n,) factor on every joint's u0 (Robot.scaled), applied to the measured torques too; armature:
+    (n,) reflected rotor inertia n^2 J_m [kg m^2 or kg] (with_armature), whose n^2 J_m qdd the measured joints add to
+    their recorded torque (the modelled joints carry it in their robots).
     """
 
     robot: Robot
@@ -63,6 +67,7 @@ class TaskDynamics:
     measured: tuple[int, ...] = ()
     torques: TimeSpline | None = None
     scale: np.ndarray | None = None
+    armature: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -83,8 +88,11 @@ class TaskDynamics:
             out.append((p.robot, m))
         return [(self.robot, rest), *out]
 
-    def _measured_u0(self, t: np.ndarray) -> np.ndarray:
+    def _measured_u0(self, t: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         tau = self.torques(t)
+        if self.armature is not None:  # the rotor the recording did not see
+            idx = list(self.measured)
+            tau = tau + self.armature[idx][None, :] * np.asarray(qdd, float)[:, idx]
         if self.scale is not None:
             tau = tau * self.scale[list(self.measured)][None, :]
         return tau
@@ -97,7 +105,7 @@ class TaskDynamics:
             if m.any():
                 u0[m] = robot.inverse_dynamics(q[m], qd[m], qdd[m])
         if self.measured:
-            u0[:, list(self.measured)] = self._measured_u0(t)
+            u0[:, list(self.measured)] = self._measured_u0(t, qdd)
         return u0
 
     def inverse_dynamics_derivatives(self, t: np.ndarray, q, qd, qdd, torque: bool = True) -> RneaDerivatives:
@@ -117,8 +125,11 @@ class TaskDynamics:
             idx = list(self.measured)
             for k in out:
                 out[k][:, idx, :] = 0.0  # a measured torque does not move with the trajectory
+            if self.armature is not None:  # but its rotor's n^2 J_m qdd does
+                c = self.armature[idx] * (1.0 if self.scale is None else self.scale[idx])
+                out["du0_dqdd"][:, idx, idx] = c[None, :]
             if torque:
-                u0[:, idx] = self._measured_u0(t)
+                u0[:, idx] = self._measured_u0(t, qdd)
         return RneaDerivatives(u0=u0, **out)
 
     def lagrangian_hessian(self, t: np.ndarray, q, qd, qdd, lam: np.ndarray, d: RneaDerivatives | None = None) -> np.ndarray:
@@ -142,7 +153,7 @@ class TaskDynamics:
         return replace(self, robot=f(self.robot), payloads=tuple(replace(p, robot=f(p.robot)) for p in self.payloads))
 
     def with_armature(self, armature) -> TaskDynamics:
-        return self._map(lambda r: r.with_armature(armature))
+        return replace(self._map(lambda r: r.with_armature(armature)), armature=np.broadcast_to(np.asarray(armature, float), (self.n,)).copy())
 
     def scaled(self, scale) -> TaskDynamics:
         c = np.broadcast_to(np.asarray(scale, float), (self.n,)).copy()

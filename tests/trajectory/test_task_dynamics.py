@@ -168,7 +168,8 @@ def test_with_armature_and_scaled_act_on_every_robot_of_the_task(problem):
     u0 = task.inverse_dynamics(g.t, q, qd, qdd)
     ref = by_hand.inverse_dynamics(g.t, q, qd, qdd)
     np.testing.assert_allclose(u0[:, [0, 2]], ref[:, [0, 2]], rtol=1e-13, atol=1e-13 * np.abs(ref).max())
-    np.testing.assert_allclose(u0[:, 1], SCALE[1] * tau(g.t)[:, 0], rtol=1e-14)  # the weight applies to the measured torque too
+    # the measured joint: its recorded torque plus its rotor's n^2 J_m qdd (the recording did not see the rotor), weighted
+    np.testing.assert_allclose(u0[:, 1], SCALE[1] * (tau(g.t)[:, 0] + ARMATURE[1] * qdd[:, 1]), rtol=1e-13)
     # armature and weights are not no-ops here: n^2 J_m qdd and the scale show in u0
     unweighted = _task(robot).inverse_dynamics(g.t, q, qd, qdd)
     np.testing.assert_allclose(u0[:, [0, 2]] / SCALE[[0, 2]] - unweighted[:, [0, 2]], (ARMATURE * qdd)[:, [0, 2]], rtol=1e-9, atol=1e-10)
@@ -176,7 +177,26 @@ def test_with_armature_and_scaled_act_on_every_robot_of_the_task(problem):
     d, dr = task.inverse_dynamics_derivatives(g.t, q, qd, qdd), by_hand.inverse_dynamics_derivatives(g.t, q, qd, qdd)
     for k in ("du0_dq", "du0_dqd", "du0_dqdd"):
         np.testing.assert_allclose(getattr(d, k)[:, [0, 2]], getattr(dr, k)[:, [0, 2]], rtol=1e-13, atol=1e-13 * np.abs(getattr(dr, k)).max())
+    row = task.inverse_dynamics_derivatives(g.t, q, qd, qdd)
+    assert np.all(row.du0_dq[:, 1] == 0.0) and np.all(row.du0_dqd[:, 1] == 0.0)
+    np.testing.assert_array_equal(row.du0_dqdd[:, 1], np.tile(SCALE[1] * ARMATURE[1] * np.eye(3)[1], (len(g.t), 1)))
     # unscaled undoes the weights, not the rotors
     back = task.unscaled().inverse_dynamics(g.t, q, qd, qdd)
-    rotors = _task(robot.with_armature(ARMATURE), (1,), tau)  # with_payload keeps the armature of the robot it loads
-    np.testing.assert_allclose(back, rotors.inverse_dynamics(g.t, q, qd, qdd), rtol=1e-13, atol=1e-13 * np.abs(back).max())
+    np.testing.assert_allclose(back, u0 / SCALE, rtol=1e-13, atol=1e-13 * np.abs(back).max())
+    np.testing.assert_allclose(back[:, 1], tau(g.t)[:, 0] + ARMATURE[1] * qdd[:, 1], rtol=1e-13)
+
+
+@pytest.mark.parametrize("design", ["none", "nonlinear"])
+def test_regression_a_measured_joint_keeps_its_rotor_inertia_and_its_gradient(problem, design):
+    """Regression (issue 24): with_armature on a TaskDynamics left a measured joint's u0 the bare recorded torque, so the
+    joule objective's rotors (n^2 J_m qdd, on the knee example's drive larger than the knee moment itself) vanished on
+    exactly the joints whose torque was recorded, and the drive table subtracted a rotor torque the u0 never had."""
+    robot, g, X = problem.robot, problem.grid, problem.X
+    tau = _torque_spline(g)
+    task = _task(robot, (1,), tau).with_armature(ARMATURE).scaled(SCALE)
+    cost = _cost(task, problem, design)
+    r = cost.evaluate(X)
+    np.testing.assert_allclose(r.u0[:, 1], SCALE[1] * (tau(g.t)[:, 0] + ARMATURE[1] * r.qdd[:, 1]), rtol=1e-13)
+    fd = _central_fd(cost, X)
+    rel = np.abs(r.grad - fd).max() / np.abs(fd).max()
+    assert rel < 1e-6, rel
