@@ -60,9 +60,12 @@ def drive_outputs(comp, robot, drives: list[Drive], rotor_in_dynamics: bool, des
             Metric(f"mean_power_{tag}", e.total_energy / e.period, "W", "that energy over the period: the supply's mean power"),
             Metric(f"joule_energy_{tag}", e.total_joule_energy, "J", "copper loss per cycle, sum of R i^2 dt"),
         ]  # fmt: skip
-    base, best = energies[("initial", "none")], energies[(design[1], design[0])]
+    # the saving is counted from no springs on the task's own motion: the initial trajectory, or the given one (a
+    # recorded task has no other)
+    base = energies[("initial", "none")] if ("initial", "none") in energies else energies[(design[1], "none")]
+    best = energies[(design[1], design[0])]
     if base.total_energy > 0:
-        metrics.append(Metric("energy_saving_nonlinear_optimal", 1.0 - best.total_energy / base.total_energy, "1",
+        metrics.append(Metric(f"energy_saving_nonlinear_{design[1]}", 1.0 - best.total_energy / base.total_energy, "1",
                               "relative electrical energy saved per cycle by the co-designed springs and trajectory"))  # fmt: skip
     frame = pd.DataFrame(rows)
     table = Table(

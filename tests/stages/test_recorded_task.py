@@ -56,6 +56,20 @@ def _knee_spec(folder: Path) -> Path:
     return path
 
 
+KNEE_DRIVE = {"ratio": 50.0, "torque_constant": 0.1, "resistance": 0.2, "rotor_inertia": 1.0e-4, "efficiency": 0.9, "continuous_torque": 1.0}
+
+
+def _knee_drive_spec(folder: Path, objective: str) -> Path:
+    """The knee with an electric drive (a 50:1 gearbox, its rotor's n^2 J_m = 0.25 kg m^2 at the knee) and an objective."""
+    spec = yaml.safe_load(_knee_spec(folder).read_text())
+    spec["name"] = f"knee-drive-{objective}"
+    spec["robot"]["drives"] = {"knee": KNEE_DRIVE}
+    spec["codesign"]["objective"] = objective
+    path = folder / f"knee-{objective}.yaml"
+    path.write_text(yaml.safe_dump(spec), encoding="utf-8")
+    return path
+
+
 def _leg_recording(folder: Path) -> Path:
     """A slow gait-like swing of the leg [deg], every 0.05 s over the 4 s cycle, with a # preamble."""
     t = np.linspace(0.0, LEG_T, 81)
@@ -245,3 +259,38 @@ def test_the_knee_recording_file_is_what_the_paper_lists():
     q = np.radians(f.knee)
     assert q.min() >= -0.1 and q.max() <= 1.3
     assert math.isclose(float(f.knee.iloc[0]), float(f.knee.iloc[-1]), abs_tol=1.0)  # a cycle: it ends where it began
+
+
+@pytest.fixture(scope="module")
+def drive_runs(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("recorded-drives")
+    return {o: _run(_knee_drive_spec(folder, o), folder / "runs") for o in ("effort", "joule")}
+
+
+def test_regression_a_recorded_task_with_drives_completes_and_its_checks_rederive(drive_runs):
+    """Regression (issue 24): stages/drives.py counted the energy saving from the ("initial", "none") design, which a
+    recorded task does not have: every recorded spec with robot.drives ended in an internal error (KeyError)."""
+    for run in drive_runs.values():
+        drive = _table(run, "codesign", "drive")
+        assert set(drive.trajectory) == {"given"} and len(drive) == 3
+        assert "motor_rating" in set(_table(run, "codesign", "checks").check)
+        assert rederive(run) == []
+
+
+def test_regression_the_rotor_adds_to_the_measured_torque_under_the_joule_objective(drive_runs):
+    """Regression (issue 24): under codesign.objective joule the rotors' n^2 J_m qdd are in the dynamics, but a measured
+    joint's u0 stayed the recorded torque; the drive table then took the rotor's torque off a u that never had it, and
+    the no-spring design on the same motion cost 1.3 J of copper instead of 2.5 J. Without springs the design and its
+    drive do not depend on the objective, so every number of its drive row must agree between the two runs."""
+    tables = {o: _table(r, "codesign", "trajectory") for o, r in drive_runs.items()}
+    none = {o: t[t.design == "none"].sort_values("t") for o, t in tables.items()}
+    rotor = KNEE_DRIVE["ratio"] ** 2 * KNEE_DRIVE["rotor_inertia"]  # n^2 J_m [kg m^2]
+    np.testing.assert_array_equal(none["joule"].qdd.to_numpy(), none["effort"].qdd.to_numpy())
+    np.testing.assert_allclose(none["joule"].u0.to_numpy(), none["effort"].u0.to_numpy() + rotor * none["effort"].qdd.to_numpy(),
+                               rtol=1e-12, atol=1e-12 * none["joule"].u0.abs().max())  # fmt: skip
+    assert (rotor * none["effort"].qdd.abs()).max() > 0.5 * none["effort"].u0.abs().max()  # the rotor matters here
+    drives = {o: _table(r, "codesign", "drive").set_index("design") for o, r in drive_runs.items()}
+    cols = ["energy", "energy_regen", "energy_no_regen", "joule_energy", "joint_work", "peak_current", "rms_current", "rms_motor_torque"]
+    np.testing.assert_allclose(drives["joule"].loc["none", cols].to_numpy(float), drives["effort"].loc["none", cols].to_numpy(float), rtol=1e-9)
+    # and the joule objective's springs spend less copper than the effort objective's (what it minimises)
+    assert drives["joule"].loc["nonlinear", "joule_energy"] < drives["effort"].loc["nonlinear", "joule_energy"]
