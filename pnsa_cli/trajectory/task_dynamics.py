@@ -24,6 +24,7 @@ import numpy as np
 
 from pnsa_cli.robot.model import RneaDerivatives, Robot
 from pnsa_cli.springs.hermite import hermite_basis
+from pnsa_cli.trajectory.rnea_hessian import rnea_lagrangian_hessian
 
 
 @dataclass(frozen=True)
@@ -133,10 +134,8 @@ class TaskDynamics:
         return RneaDerivatives(u0=u0, **out)
 
     def lagrangian_hessian(self, t: np.ndarray, q, qd, qdd, lam: np.ndarray, d: RneaDerivatives | None = None) -> np.ndarray:
-        """Per-sample Hessian of lambda^T u0 over (q, qd, qdd) (trajectory/cost.py rnea_lagrangian_hessian), piece by
+        """Per-sample Hessian of lambda^T u0 over (q, qd, qdd) (trajectory/rnea_hessian.py), piece by
         piece; the measured joints' rows are constants and contribute nothing."""
-        from pnsa_cli.trajectory.cost import rnea_lagrangian_hessian
-
         t = np.asarray(t, float)
         lam = np.array(lam, float)
         if self.measured:
