@@ -21,6 +21,7 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -30,6 +31,7 @@ URDF = REPO / "specs" / "robots" / "telescoping-leg.urdf"
 JOINTS = ("hip", "telescope")
 LIMITS = {"hip": (-1.0, 1.0), "telescope": (0.0, 0.15)}  # rad, m (the URDF's)
 SETTINGS = settings(max_examples=25, deadline=None, database=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+PER_DEFECT = settings(SETTINGS, max_examples=4)  # every defect kind, 4 files each (32 in all)
 DEFECTS = ("text", "empty", "nonfinite", "time_not_increasing", "beyond_limit", "unknown_column", "no_time_column", "cycle_beyond_100")
 
 
@@ -95,9 +97,8 @@ class Defect:
 
 
 @st.composite
-def defective(draw) -> tuple[Recording, Defect]:
+def defective(draw, kind: str) -> tuple[Recording, Defect]:
     rec = draw(recordings())
-    kind = draw(st.sampled_from(DEFECTS))
     M = len(rec.rows)
     clock = rec.header[0]
     if kind in ("text", "empty", "nonfinite"):
@@ -183,10 +184,11 @@ def test_a_valid_recording_validates(tmp_path, rec):
     assert result.err_lines == []
 
 
-@SETTINGS
-@given(case=defective())
-def test_one_defect_is_one_line_naming_field_file_column_and_row(tmp_path, case):
-    rec, defect = case
+@pytest.mark.parametrize("kind", DEFECTS)
+@PER_DEFECT
+@given(data=st.data())
+def test_one_defect_is_one_line_naming_field_file_column_and_row(tmp_path, kind, data):
+    rec, defect = data.draw(defective(kind))
     result, csv = _validate(rec, tmp_path)
     lines = result.err_lines
     context = (defect, lines, rec.text())
