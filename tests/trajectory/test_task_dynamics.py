@@ -5,7 +5,8 @@ Two payloads on the arm, carried during [3, 7] s and [12, 15] s (node times): u0
 robot's (Robot.with_payload, tests/robot/test_payload.py holds that to Pinocchio) and the bare robot's outside; the cost's
 gradient must agree with central differences of C itself and its Hessian with central differences of the gradient, as
 tests/trajectory/test_cost.py and test_sqp.py hold them for the bare robot; a measured torque replaces u0 on its joint
-and drops out of the derivatives; with_armature and scaled act on every robot the task holds.
+and drops out of the derivatives (but for its drive's rotor, n^2 J_m qdd, which the recording did not see); with_armature
+and scaled act on every robot the task holds.
 """
 
 from __future__ import annotations
@@ -177,9 +178,9 @@ def test_with_armature_and_scaled_act_on_every_robot_of_the_task(problem):
     d, dr = task.inverse_dynamics_derivatives(g.t, q, qd, qdd), by_hand.inverse_dynamics_derivatives(g.t, q, qd, qdd)
     for k in ("du0_dq", "du0_dqd", "du0_dqdd"):
         np.testing.assert_allclose(getattr(d, k)[:, [0, 2]], getattr(dr, k)[:, [0, 2]], rtol=1e-13, atol=1e-13 * np.abs(getattr(dr, k)).max())
-    row = task.inverse_dynamics_derivatives(g.t, q, qd, qdd)
-    assert np.all(row.du0_dq[:, 1] == 0.0) and np.all(row.du0_dqd[:, 1] == 0.0)
-    np.testing.assert_array_equal(row.du0_dqdd[:, 1], np.tile(SCALE[1] * ARMATURE[1] * np.eye(3)[1], (len(g.t), 1)))
+    # the measured joint's row: only its rotor moves with the trajectory, n^2 J_m on its own qdd, weighted
+    assert np.all(d.du0_dq[:, 1] == 0.0) and np.all(d.du0_dqd[:, 1] == 0.0)
+    np.testing.assert_array_equal(d.du0_dqdd[:, 1], np.tile(SCALE[1] * ARMATURE[1] * np.eye(3)[1], (len(g.t), 1)))
     # unscaled undoes the weights, not the rotors
     back = task.unscaled().inverse_dynamics(g.t, q, qd, qdd)
     np.testing.assert_allclose(back, u0 / SCALE, rtol=1e-13, atol=1e-13 * np.abs(back).max())
