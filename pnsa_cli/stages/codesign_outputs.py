@@ -19,6 +19,7 @@ def codesign_tables(comp, rs, sweep, constrained, co, windows, task, paper) -> d
     sprung_types = [t for t, s in zip(types, ts.sprung, strict=True) if s]
     sprung_numbers = [i + 1 for i in range(robot.n) if ts.sprung[i]]
     col = lambda q: column_unit(q, types)  # noqa: E731 (a column over every joint)
+    labels = "|".join(dict.fromkeys(r.trajectory for r in comp.results))  # initial|optimal, or given (a recorded motion)
     scol = lambda q: column_unit(q, sprung_types)  # noqa: E731 (a column over the sprung joints)
     traj, springs, nodes, table2 = [], [], [], []
     for r in comp.results:
@@ -85,7 +86,7 @@ def codesign_tables(comp, rs, sweep, constrained, co, windows, task, paper) -> d
             pd.concat(traj, ignore_index=True),
             {
                 "design": "none|linear|nonlinear",
-                "trajectory": "initial|optimal",
+                "trajectory": labels,
                 "t": "s",
                 "joint": "1",
                 "q": col("position"),
@@ -108,7 +109,7 @@ def codesign_tables(comp, rs, sweep, constrained, co, windows, task, paper) -> d
             pd.concat(springs, ignore_index=True),
             {
                 "design": "none|linear|nonlinear",
-                "trajectory": "initial|optimal",
+                "trajectory": labels,
                 "joint": "1",
                 "q": scol("position"),
                 "w": scol("effort"),

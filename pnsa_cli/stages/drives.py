@@ -70,7 +70,8 @@ def drive_outputs(comp, robot, drives: list[Drive], rotor_in_dynamics: bool, des
     frame = pd.DataFrame(rows)
     table = Table(
         frame,
-        {"design": "none|linear|nonlinear", "trajectory": "initial|optimal", "joint": "1", "energy": "J", "energy_regen": "J",
+        {"design": "none|linear|nonlinear", "trajectory": "|".join(dict.fromkeys(r.trajectory for r in comp.results)), "joint": "1",
+         "energy": "J", "energy_regen": "J",
          "energy_no_regen": "J", "joule_energy": "J", "joint_work": "J", "mean_power": "W", "peak_current": "A", "rms_current": "A",
          "rms_motor_torque": "Nm at the motor", "continuous_torque": "Nm at the motor", "rated": "bool"},
         "each design's drives over one cycle (robot.drives): electrical energy (the drive's own choice of regeneration, and "

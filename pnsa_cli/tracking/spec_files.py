@@ -130,11 +130,31 @@ def read_spec_file(path: str | Path) -> dict[str, Any]:
 MAX_RECORDING_BYTES = 20_000_000
 
 
+def _comment_lines(path: Path) -> set[int]:
+    """0-based indices of a CSV's lines that are comments: those starting with # (a # inside a row is data)."""
+    with open(path, encoding="utf-8", errors="replace", newline="") as fh:
+        return {k for k, line in enumerate(fh) if line.lstrip().startswith("#")}
+
+
+def _check_csv_header(path: Path, field: str) -> None:
+    """The header row names every column once: an empty name (a trailing comma) or a repeated one is a SpecError."""
+    with open(path, encoding="utf-8", errors="replace", newline="") as fh:
+        header = next((line for line in fh if line.strip() and not line.lstrip().startswith("#")), None)
+    if header is None:
+        raise SpecError([(field, f"{path}: no header row")])
+    names = [c.strip() for c in header.rstrip("\r\n").split(",")]
+    for k, name in enumerate(names):
+        if not name:
+            raise SpecError([(field, f"{path.name}, header: column {k + 1} has no name (a trailing comma?)")])
+        if names.index(name) != k:
+            raise SpecError([(field, f"{path.name}, header: column {name!r} appears twice (columns {names.index(name) + 1} and {k + 1})")])
+
+
 def _csv_row_lines(path: Path) -> list[int]:
     """The 1-based line number of a CSV's header and of each data row, as pandas reads it (comment="#"): lines that are
     blank or start with # are not rows, so a file with a commented preamble has its rows further down."""
     with open(path, encoding="utf-8", errors="replace", newline="") as fh:
-        return [k for k, line in enumerate(fh, 1) if line.strip() and not line.startswith("#")]
+        return [k for k, line in enumerate(fh, 1) if line.strip() and not line.lstrip().startswith("#")]
 
 
 def read_recording(path: Path, field: str) -> dict[str, list[float]]:
@@ -146,8 +166,12 @@ def read_recording(path: Path, field: str) -> dict[str, list[float]]:
     if path.stat().st_size > MAX_RECORDING_BYTES:
         raise SpecError([(field, f"{path} is larger than {MAX_RECORDING_BYTES // 1_000_000} MB")])
     csv = path.suffix.lower() not in (".parquet", ".pq")
+    if csv:
+        _check_csv_header(path, field)
+    comments = _comment_lines(path) if csv else set()
     try:
-        frame = pd.read_csv(path, dtype=str, skipinitialspace=True, comment="#", keep_default_na=False) if csv else pq.read_table(path).to_pandas()
+        frame = (pd.read_csv(path, dtype=str, skipinitialspace=True, skiprows=lambda i: i in comments, keep_default_na=False) if csv
+                 else pq.read_table(path).to_pandas())  # fmt: skip
     except Exception as exc:  # pandas' and pyarrow's parse errors are many classes; each is a bad file here
         raise SpecError([(field, f"{path}: cannot read it as {'CSV' if csv else 'Parquet'} ({str(exc).splitlines()[0]})")]) from None
     if frame.empty:

@@ -83,7 +83,7 @@ def fit_samples(t: np.ndarray, values: np.ndarray, grid: TimeGrid, periodic: boo
                 solve = lambda rhs, p=pinv: p @ rhs  # noqa: E731
             z = solve(A.T @ b)
             r = b - A @ z
-            tr = float(np.trace(A @ solve(A.T)))
+            tr = float(np.trace(solve(AtA)))  # tr H = tr(A G^-1 A^T) = tr(G^-1 A^T A): n_z x n_z, not M x M
             gcv = M * float(r @ r) / max(M - tr, 1e-9) ** 2
             if best is None or gcv < best[0]:
                 best = (gcv, mu, z, r, tr)
