@@ -213,12 +213,18 @@ def check_names(catalogue: Catalogue, named: Sequence[tuple[str, str]]) -> dict[
 
 
 def _stage_modules(stage) -> list[str]:
-    """The stage's own module and, by the layout every stage follows, pnsa_cli/stages/<name>.py
-    (a stage double in the tests wraps that module's run, so its own module writes no names)."""
+    """The stage's own module, by the layout every stage follows pnsa_cli/stages/<name>.py (a stage double in the
+    tests wraps that module's run, so its own module writes no names), and the stage helpers they import (e.g.
+    stages/codesign_outputs.py, which builds the codesign stage's metrics)."""
+    from pnsa_cli.pipeline import code
+
     mods = [stage.run.__module__]
     own = f"pnsa_cli.stages.{stage.name}"
     if own not in mods and importlib.util.find_spec(own) is not None:
         mods.append(own)
+    for m in list(mods):
+        if m.startswith("pnsa_cli."):
+            mods += [h for h in code.closure(m) if h.startswith("pnsa_cli.stages.") and h not in mods]
     return mods
 
 

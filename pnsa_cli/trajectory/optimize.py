@@ -70,6 +70,26 @@ def _box(L: np.ndarray, par: Parameterization, lo: np.ndarray, hi: np.ndarray, w
     return A, b
 
 
+def feasible_start(z0: np.ndarray, A: np.ndarray, b: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """z0 itself when it keeps A z + b >= 0 (to tol), else the nearest point that does (least squares in z).
+
+    A start can miss the bounds (3) by a little or by more: an initial trajectory through a via point overshoots
+    its range, another design's optimum keeps them only to the 1e-8 its run accepted, and the bounds hold on the
+    Bernstein control points, which may leave the range where the samples do not. Starting from the nearest
+    feasible point changes no start that was feasible."""
+    if not A.size or np.min(A @ z0 + b) >= -tol:
+        return z0
+    from scipy.optimize import minimize as _minimize
+
+    res = _minimize(lambda z: 0.5 * float((z - z0) @ (z - z0)), z0, jac=lambda z: z - z0, method="SLSQP",
+                    constraints=[{"type": "ineq", "fun": lambda z: A @ z + b + 0.5 * tol, "jac": lambda z: A}],
+                    options={"maxiter": 500, "ftol": 1e-14})  # fmt: skip
+    if np.min(A @ res.x + b) < -tol:
+        raise NumericsError("no trajectory near the start keeps the joint ranges and velocity limits (3): the bounds leave no "
+                            f"room between the task's windows (largest miss {-np.min(A @ res.x + b):.3g} rad or rad/s)")  # fmt: skip
+    return res.x
+
+
 def range_constraints(par: Parameterization, q_lower: np.ndarray, q_upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(A, b) with A z + b >= 0  <=>  every Bernstein control point of q_i in [q_lower_i, q_upper_i]
     (sufficient for q_i(t) in range at all t), joint ranges of (3)."""
@@ -131,6 +151,7 @@ def optimize_trajectory(
     E = par.E
     if par.n_free == 0:
         return _only_trajectory(cost, par)
+    z0 = feasible_start(z0, A, b)
     if method == "newton":
         return _optimize_newton(cost, par, z0, A, b, maxiter, ftol, progress, incumbent)
 

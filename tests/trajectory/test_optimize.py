@@ -267,3 +267,19 @@ def test_the_no_spring_design_lies_on_the_spring_range_of_a_continuous_joint():
     assert np.all(none.w_profile == 0.0) and np.all(none.stiffness_profile == 0.0)
     with pytest.raises(ValueError, match="needs the spring ranges"):
         spring_profiles(TrajectoryCost(robot, time_grid(1.0, 4, 2), None), np.zeros((1, 0)))
+
+
+def test_an_infeasible_start_moves_to_the_nearest_feasible_point_and_a_feasible_one_stays():
+    """Regression (issue 22, a generated design): a start that misses the bounds (3) on its Bernstein control points
+    (another design's optimum kept them only to 1e-8) stopped the run; it now starts from the nearest feasible point,
+    which for a box is the clipped point, and a feasible start is returned unchanged (the same object)."""
+    from pnsa_cli.trajectory.optimize import feasible_start
+
+    A = np.vstack([np.eye(3), -np.eye(3)])  # -1 <= z <= 1
+    b = np.ones(6)
+    z_in = np.array([0.2, -0.5, 0.99])
+    assert feasible_start(z_in, A, b) is z_in
+    z_out = np.array([1.0 + 3e-9, -1.7, 0.3])
+    z = feasible_start(z_out, A, b)
+    assert np.min(A @ z + b) >= -1e-9
+    np.testing.assert_allclose(z, np.clip(z_out, -1, 1), atol=1e-8)
